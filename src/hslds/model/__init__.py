@@ -1,0 +1,23 @@
+"""Layer 1, the model: body, isolators, force laws, assembled system, excitation, units."""
+
+from .body import RigidBody
+from .excitation import Excitation
+from .isolator import Isolator
+from .laws import (
+    CubicLaw,
+    ForceLaw,
+    LinearLaw,
+    PolynomialLaw,
+    SnubberLaw,
+    ThreeSpringLaw,
+    hslds_coefficients,
+    hslds_law,
+)
+from .system import DOF_NAMES, System
+from .units import PaperUnits
+
+__all__ = [
+    "RigidBody", "Isolator", "System", "Excitation", "PaperUnits", "DOF_NAMES",
+    "ForceLaw", "PolynomialLaw", "LinearLaw", "CubicLaw", "SnubberLaw", "ThreeSpringLaw",
+    "hslds_coefficients", "hslds_law",
+]

@@ -1,0 +1,318 @@
+"""Isolator force laws: the restoring force of one isolator along one of its own axes.
+
+A law is a small Python object that knows its parameters; for the compiled solvers it
+is lowered to an integer ``kind`` and a fixed-length parameter vector, and evaluated by
+:func:`axis_force`, the single compiled dispatcher every solver (statics, time
+integration, harmonic balance, linearisation) calls. Adding a law means adding a
+subclass here and one branch in :func:`axis_force`; no solver changes.
+
+Laws are uncoupled per axis: the force along local axis ``a`` depends only on the
+deflection along ``a`` (as in paper Eq. 1, where ``K_il`` and ``K_in`` are diagonal
+in the isolator's own axes). Viscous damping is added separately by the system.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from .._validation import as_real_array, check_in_range, check_positive
+
+__all__ = [
+    "ForceLaw",
+    "PolynomialLaw",
+    "LinearLaw",
+    "CubicLaw",
+    "SnubberLaw",
+    "ThreeSpringLaw",
+    "hslds_coefficients",
+    "hslds_law",
+    "axis_force",
+    "N_PARAMS",
+]
+
+#: length of the parameter vector of every compiled law
+N_PARAMS = 8
+#: highest polynomial power a PolynomialLaw may have
+MAX_POWER = N_PARAMS - 1
+
+KIND_POLYNOMIAL = 0
+KIND_SNUBBER = 1
+KIND_THREE_SPRING = 2
+
+
+@numba.njit(cache=True, fastmath=False, inline="always")
+def _poly(params, u):
+    # f = sum_k params[k] u^k (k = 1..MAX_POWER), Horner form; tangent alongside.
+    f = 0.0
+    df = 0.0
+    for k in range(MAX_POWER, 0, -1):
+        df = df * u + f
+        f = f * u + params[k]
+    return f * u, f + u * df
+
+
+@numba.njit(cache=True, inline="always")
+def axis_force(kind, params, u):
+    """Force and tangent stiffness of one law at deflection ``u`` (compiled).
+
+    Parameters
+    ----------
+    kind : int
+        Law code (``KIND_*``).
+    params : ndarray, shape (N_PARAMS,)
+        The law's lowered parameters.
+    u : float
+        Deflection along the axis [m, or paper length units].
+
+    Returns
+    -------
+    f, k : float
+        Force [N] and tangent stiffness df/du [N/m].
+    """
+    if kind == KIND_POLYNOMIAL:
+        return _poly(params, u)
+    elif kind == KIND_SNUBBER:
+        # params: [0]=k1, [1]=k3, [2]=gap, [3]=k_snubber
+        f = params[0] * u + params[1] * u * u * u
+        df = params[0] + 3.0 * params[1] * u * u
+        over = abs(u) - params[2]
+        if over > 0.0:
+            f += params[3] * over * (1.0 if u > 0.0 else -1.0)
+            df += params[3]
+        return f, df
+    else:  # KIND_THREE_SPRING
+        # params: [0]=k_v, [1]=alpha (oblique/vertical ratio), [2]=l, [3]=s2=(1-l^2)/h^2
+        kv = params[0]
+        al = params[1]
+        l = params[2]
+        s2 = params[3]
+        r = s2 * u * u + l * l
+        inv = 1.0 / math.sqrt(r)
+        f = kv * u * (1.0 + 2.0 * al * (1.0 - inv))
+        df = kv * (1.0 + 2.0 * al * (1.0 - inv + s2 * u * u * inv / r))
+        return f, df
+
+
+class ForceLaw:
+    """Base class of isolator force laws along one axis.
+
+    Subclasses provide :meth:`lower` (kind code and parameter vector for the compiled
+    dispatcher :func:`axis_force`) and :meth:`force_reference` (a plain NumPy
+    evaluation used as the independent reference path in tests). ``restrains`` says
+    whether the law resists deflection at all (used to detect unrestrained rigid-body
+    directions); ``is_linear`` whether the force is linear in the deflection.
+    """
+
+    kind: int = -1
+
+    def lower(self) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def force_reference(self, u):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    @property
+    def restrains(self) -> bool:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    @property
+    def is_linear(self) -> bool:
+        return False
+
+    @property
+    def linear_stiffness(self) -> float:
+        """Tangent stiffness at zero deflection [N/m]."""
+        return float(axis_force(self.kind, self.lower(), 0.0)[1])
+
+    def __call__(self, u):
+        """Force and tangent stiffness at deflection(s) ``u`` (compiled path)."""
+        u = np.asarray(u, dtype=float)
+        p = self.lower()
+        f = np.empty_like(u)
+        k = np.empty_like(u)
+        for idx in np.ndindex(u.shape):
+            f[idx], k[idx] = axis_force(self.kind, p, float(u[idx]))
+        return f, k
+
+
+@dataclass(frozen=True)
+class PolynomialLaw(ForceLaw):
+    """``f(u) = sum_k c_k u^k`` for k = 1 .. 7 (no constant term: zero force at rest).
+
+    Parameters
+    ----------
+    coefficients : sequence of float
+        ``c_1, c_2, ...`` [N/m, N/m^2, ...]; at most 7.
+    """
+
+    coefficients: tuple = (1.0,)
+    kind = KIND_POLYNOMIAL
+
+    def __post_init__(self):
+        c = as_real_array("coefficients", self.coefficients, (None,))
+        if c.size == 0 or c.size > MAX_POWER:
+            raise ValueError(
+                f"parameter 'coefficients' has {c.size} entries: must have 1 to {MAX_POWER}"
+            )
+        object.__setattr__(self, "coefficients", tuple(float(x) for x in c))
+
+    def lower(self):
+        p = np.zeros(N_PARAMS)
+        p[1 : 1 + len(self.coefficients)] = self.coefficients
+        return p
+
+    def force_reference(self, u):
+        u = np.asarray(u, dtype=float)
+        f = np.zeros_like(u)
+        k = np.zeros_like(u)
+        for n, c in enumerate(self.coefficients, start=1):
+            f = f + c * u**n
+            k = k + n * c * u ** (n - 1)
+        return f, k
+
+    @property
+    def restrains(self):
+        return any(c != 0.0 for c in self.coefficients)
+
+    @property
+    def is_linear(self):
+        return all(c == 0.0 for c in self.coefficients[1:])
+
+
+def LinearLaw(k: float) -> PolynomialLaw:
+    """Linear spring ``f = k u`` [k in N/m]."""
+    return PolynomialLaw((float(as_real_array("k", k, ())),))
+
+
+def CubicLaw(k1: float, k3: float) -> PolynomialLaw:
+    """Duffing spring ``f = k1 u + k3 u^3`` (paper Eq. 1 with diagonal K_il, K_in)."""
+    return PolynomialLaw(
+        (float(as_real_array("k1", k1, ())), 0.0, float(as_real_array("k3", k3, ())))
+    )
+
+
+@dataclass(frozen=True)
+class SnubberLaw(ForceLaw):
+    """Cubic spring plus a linear snubber (end stop) beyond a free gap.
+
+    ``f = k1 u + k3 u^3 + k_snubber (|u| - gap) sign(u)`` for ``|u| > gap``.
+    """
+
+    k1: float
+    k3: float = 0.0
+    gap: float = 1.0
+    k_snubber: float = 0.0
+    kind = KIND_SNUBBER
+
+    def __post_init__(self):
+        for name in ("k1", "k3"):
+            as_real_array(name, getattr(self, name), ())
+        check_positive("gap", self.gap)
+        check_positive("k_snubber", self.k_snubber, allow_zero=True)
+
+    def lower(self):
+        p = np.zeros(N_PARAMS)
+        p[:4] = (self.k1, self.k3, self.gap, self.k_snubber)
+        return p
+
+    def force_reference(self, u):
+        u = np.asarray(u, dtype=float)
+        over = np.maximum(np.abs(u) - self.gap, 0.0)
+        f = self.k1 * u + self.k3 * u**3 + self.k_snubber * over * np.sign(u)
+        k = self.k1 + 3 * self.k3 * u**2 + self.k_snubber * (over > 0)
+        return f, k
+
+    @property
+    def restrains(self):
+        return self.k1 != 0 or self.k3 != 0 or self.k_snubber != 0
+
+
+@dataclass(frozen=True)
+class ThreeSpringLaw(ForceLaw):
+    """Exact force of the three-spring QZS mechanism (vertical + two oblique springs).
+
+    ``f(u) = k_v u [1 + 2 alpha (1 - 1/sqrt((1 - l^2)(u/h)^2 + l^2))]``, with ``l`` the
+    compression factor of the oblique springs at the rated load (compressed length /
+    free length), ``alpha`` the oblique-to-vertical stiffness ratio and ``h`` the length
+    unit ``L0 sqrt(1 - l^2)``. Its Taylor expansion to cubic order is the paper's law
+    (:func:`hslds_coefficients`).
+
+    Notes
+    -----
+    Li, Shuai & Ma (2024), Sci. Rep. 14:8212, text after Eq. (2) and Table 1 (refs. 34,
+    35 there); PHYSICS.md section 1.
+    """
+
+    k_v: float = 1.0
+    l_hat: float = 2.0 / 3.0
+    alpha: float = 1.0
+    h: float = 1.0
+    kind = KIND_THREE_SPRING
+
+    def __post_init__(self):
+        check_positive("k_v", self.k_v)
+        check_in_range("l_hat", self.l_hat, 0.0, 1.0, low_open=True)
+        check_positive("alpha", self.alpha, allow_zero=True)
+        check_positive("h", self.h)
+
+    def lower(self):
+        p = np.zeros(N_PARAMS)
+        p[:4] = (self.k_v, self.alpha, self.l_hat, (1 - self.l_hat**2) / self.h**2)
+        return p
+
+    def force_reference(self, u):
+        u = np.asarray(u, dtype=float)
+        s2 = (1 - self.l_hat**2) / self.h**2
+        r = s2 * u**2 + self.l_hat**2
+        f = self.k_v * u * (1 + 2 * self.alpha * (1 - r**-0.5))
+        k = self.k_v * (1 + 2 * self.alpha * (1 - r**-0.5 + s2 * u**2 * r**-1.5))
+        return f, k
+
+    @property
+    def restrains(self):
+        return True
+
+
+def hslds_coefficients(l_hat: float, stiffness_ratio: float = 1.0) -> tuple[float, float]:
+    """Linear and cubic stiffness of the paper's HSLDS isolator from the compression factor.
+
+    Parameters
+    ----------
+    l_hat : float
+        Compression factor (compressed / free length of the oblique springs), in (0, 1].
+        ``2/3`` gives quasi-zero stiffness, ``1`` the equivalent linear system (ELS).
+    stiffness_ratio : float
+        Oblique-to-vertical spring stiffness ratio ``alpha`` (1 in the paper).
+
+    Returns
+    -------
+    k_lz, k_nz : float
+        Dimensionless ``k_lz = 1 - 2 alpha (1 - l)/l`` and ``k_nz = alpha (1 - l^2)/l^3``
+        (normalised by the vertical static stiffness ``k_z`` and the length ``l_c``).
+
+    Notes
+    -----
+    Li, Shuai & Ma (2024), text after Eq. (2), garbled in the published text;
+    PHYSICS.md section 1 gives the form used here. With ``alpha = 1``: QZS at
+    ``l = 2/3`` (``k_lz = 0``, ``k_nz = 1.875``); ``l = 0.667`` gives ``k_lz = 0.0015``.
+    """
+    l = check_in_range("l_hat", l_hat, 0.0, 1.0, low_open=True)
+    a = check_positive("stiffness_ratio", stiffness_ratio, allow_zero=True)
+    return 1.0 - 2.0 * a * (1.0 - l) / l, a * (1.0 - l * l) / l**3
+
+
+def hslds_law(l_hat: float, k_z: float = 1.0, length: float = 1.0,
+              stiffness_ratio: float = 1.0) -> PolynomialLaw:
+    """The paper's cubic HSLDS law, dimensional: ``f = k_z (k_lz u + k_nz u^3 / length^2)``.
+
+    ``k_z`` is the static (rated-load) stiffness [N/m] and ``length`` the length unit
+    ``l_c`` [m] that makes ``k_nz`` dimensionless (paper: ``k_nz_hat = k_nz l_c^2 / k_z``).
+    """
+    k_lz, k_nz = hslds_coefficients(l_hat, stiffness_ratio)
+    k_z = check_positive("k_z", k_z)
+    length = check_positive("length", length)
+    return PolynomialLaw((k_z * k_lz, 0.0, k_z * k_nz / length**2))

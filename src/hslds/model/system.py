@@ -1,0 +1,230 @@
+"""A rigid body on N isolators: paper Eq. (1)-(2), assembled once into arrays."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .._validation import as_real_array
+from . import kernels
+from .body import RigidBody
+from .isolator import Isolator
+from .laws import N_PARAMS
+
+__all__ = ["System", "DOF_NAMES"]
+
+#: names of the generalized coordinates q, in order (paper Eq. 1)
+DOF_NAMES = ("x", "y", "z", "alpha", "beta", "gamma")
+_DOF_WORDS = {
+    "x": "x translation",
+    "y": "y translation",
+    "z": "z translation",
+    "alpha": "alpha rotation (about x)",
+    "beta": "beta rotation (about y)",
+    "gamma": "gamma rotation (about z)",
+}
+
+
+def _describe_direction(v: np.ndarray) -> str:
+    v = v / np.max(np.abs(v))
+    parts = [f"{c:+.3g} {DOF_NAMES[j]}" for j, c in enumerate(v) if abs(c) > 1e-6]
+    if len(parts) == 1:
+        return _DOF_WORDS[DOF_NAMES[int(np.argmax(np.abs(v)))]]
+    return "combination " + " ".join(parts)
+
+
+class System:
+    """A rigid body supported by isolators: ``M q'' + R(q, q') = F(t)`` (paper Eq. 1).
+
+    Parameters
+    ----------
+    body : RigidBody
+    isolators : sequence of Isolator
+
+    Notes
+    -----
+    ``q = [x, y, z, alpha, beta, gamma]`` is the small displacement of the centre of
+    gravity from the rated-load equilibrium (static weight already balanced). The
+    deflection of isolator i is ``u_i = G_i q = u_c + theta x r_i`` (PHYSICS.md §1) in
+    global axes, ``T_i G_i q`` in its own axes. ``R(q, q') = sum_i G_i^T T_i^T f_i`` with
+    ``f_i`` the local isolator force (force law plus viscous damping). Li, Shuai & Ma
+    (2024), Eq. (1)-(2).
+
+    Every method accepts a batch of states (leading axes) and has two paths:
+    ``method="compiled"`` (numba, the default and what the solvers use) and
+    ``method="reference"`` (plain NumPy, an independent implementation for tests).
+    """
+
+    def __init__(self, body: RigidBody, isolators: Sequence[Isolator]):
+        if not isinstance(body, RigidBody):
+            raise ValueError(f"parameter 'body' = {body!r}: must be a hslds.RigidBody")
+        isolators = tuple(isolators)
+        if len(isolators) == 0:
+            raise ValueError("parameter 'isolators' is empty: must hold at least one Isolator")
+        for i, iso in enumerate(isolators):
+            if not isinstance(iso, Isolator):
+                raise ValueError(
+                    f"parameter 'isolators[{i}]' = {iso!r}: must be a hslds.Isolator"
+                )
+        self.body = body
+        self.isolators = isolators
+        n = len(isolators)
+        self.mass_matrix = body.mass_matrix
+        self.mass_matrix.setflags(write=False)
+        G = np.stack([iso.kinematic_matrix for iso in isolators])
+        T = np.stack([iso.orientation for iso in isolators])
+        self._B = np.ascontiguousarray(np.einsum("nab,nbj->naj", T, G))
+        self._T = np.ascontiguousarray(T)
+        self._kind = np.array([[w.kind for w in iso.laws] for iso in isolators], dtype=np.int64)
+        self._params = np.zeros((n, 3, N_PARAMS))
+        for i, iso in enumerate(isolators):
+            for a, w in enumerate(iso.laws):
+                self._params[i, a] = w.lower()
+        self._damp = np.array([iso.damping for iso in isolators], dtype=float)
+        self._check_restrained()
+        self.damping_matrix = np.einsum("naj,na,nak->jk", self._B, self._damp, self._B)
+        self.damping_matrix.setflags(write=False)
+
+    # ---------------------------------------------------------------- properties
+    @property
+    def n_isolators(self) -> int:
+        return len(self.isolators)
+
+    @property
+    def positions(self) -> np.ndarray:
+        """Isolator upper-end positions, (N, 3)."""
+        return np.array([iso.position for iso in self.isolators])
+
+    @property
+    def orientations(self) -> np.ndarray:
+        return self._T.copy()
+
+    @property
+    def is_linear(self) -> bool:
+        """True when every force law is linear (the linear analysis is then exact)."""
+        return all(w.is_linear for iso in self.isolators for w in iso.laws)
+
+    @property
+    def arrays(self):
+        """Lowered arrays ``(B, T, kind, params, damp)`` for compiled solvers (read-only use)."""
+        return self._B, self._T, self._kind, self._params, self._damp
+
+    def _check_restrained(self):
+        s = np.array([[1.0 if w.restrains else 0.0 for w in iso.laws] for iso in self.isolators])
+        K = np.einsum("naj,na,nak->jk", self._B, s, self._B)
+        w, v = np.linalg.eigh(K)
+        tol = 1e-10 * max(w[-1], 1.0)
+        if w[0] <= tol:
+            raise ValueError(
+                "parameter 'isolators': the isolator set leaves the rigid-body direction "
+                f"{_describe_direction(v[:, 0])} unrestrained (singular stiffness); "
+                "every direction must be resisted by at least one isolator axis"
+            )
+
+    # ---------------------------------------------------------------- state handling
+    @staticmethod
+    def _states(q, qdot):
+        q = as_real_array("q", q, (6,), allow_batch=True)
+        if qdot is None:
+            qd = np.zeros_like(q)
+        else:
+            qd = as_real_array("qdot", qdot, (6,), allow_batch=True)
+            if qd.shape != q.shape:
+                raise ValueError(
+                    f"parameter 'qdot' has shape {qd.shape}: must match q's shape {q.shape}"
+                )
+        batch = q.shape[:-1]
+        return (np.ascontiguousarray(q.reshape(-1, 6)), np.ascontiguousarray(qd.reshape(-1, 6)),
+                batch)
+
+    @staticmethod
+    def _check_method(method):
+        if method not in ("compiled", "reference"):
+            raise ValueError(
+                f"parameter 'method' = {method!r}: must be 'compiled' or 'reference'"
+            )
+
+    # ---------------------------------------------------------------- reference path
+    def _reference_local(self, q, qd):
+        """Plain NumPy: local deflections, forces and tangents (S, N, 3)."""
+        G = np.stack([iso.kinematic_matrix for iso in self.isolators])
+        u_glob = np.einsum("naj,sj->sna", G, q)
+        du_glob = np.einsum("naj,sj->sna", G, qd)
+        u = np.einsum("nab,snb->sna", self._T, u_glob)
+        du = np.einsum("nab,snb->sna", self._T, du_glob)
+        f = np.empty_like(u)
+        k = np.empty_like(u)
+        for i, iso in enumerate(self.isolators):
+            for a, law in enumerate(iso.laws):
+                f[:, i, a], k[:, i, a] = law.force_reference(u[:, i, a])
+        f = f + self._damp[None] * du
+        return G, u, f, k
+
+    # ---------------------------------------------------------------- public API
+    def restoring_force(self, q, qdot=None, *, method="compiled"):
+        """Generalized restoring force ``sum_i G_i^T T_i^T f_i``, shape (..., 6).
+
+        Everything in paper Eq. (1) except ``M q''`` and ``F`` [N, N m].
+        """
+        self._check_method(method)
+        q2, qd2, batch = self._states(q, qdot)
+        if method == "reference":
+            G, _, f, _ = self._reference_local(q2, qd2)
+            f_glob = np.einsum("nba,snb->sna", self._T, f)
+            out = np.einsum("naj,sna->sj", G, f_glob)
+        else:
+            out = np.empty_like(q2)
+            kernels.batch_generalized_force(q2, qd2, self._B, self._kind, self._params,
+                                            self._damp, out)
+        return out.reshape(batch + (6,))
+
+    def isolator_forces(self, q, qdot=None, *, method="compiled"):
+        """Force of each isolator on the foundation in global axes, shape (..., N, 3) [N]."""
+        self._check_method(method)
+        q2, qd2, batch = self._states(q, qdot)
+        n = self.n_isolators
+        if method == "reference":
+            _, _, f, _ = self._reference_local(q2, qd2)
+        else:
+            u = np.empty((q2.shape[0], n, 3))
+            f = np.empty_like(u)
+            k = np.empty_like(u)
+            kernels.batch_local_isolator_forces(q2, qd2, self._B, self._kind, self._params,
+                                                self._damp, u, f, k)
+        f_glob = np.einsum("nba,snb->sna", self._T, f)
+        return f_glob.reshape(batch + (n, 3))
+
+    def transmitted_force(self, q, qdot=None, *, method="compiled"):
+        """Total force on the foundation, global axes, shape (..., 3) [N] (paper Eq. 13)."""
+        self._check_method(method)
+        q2, qd2, batch = self._states(q, qdot)
+        if method == "reference":
+            out = self.isolator_forces(q2, qd2, method="reference").sum(axis=-2)
+        else:
+            gen = np.empty_like(q2)
+            out = np.empty((q2.shape[0], 3))
+            kernels.batch_generalized_and_transmitted(q2, qd2, self._B, self._T, self._kind,
+                                                      self._params, self._damp, gen, out)
+        return out.reshape(batch + (3,))
+
+    def deflections(self, q):
+        """Isolator deflections in their own axes ``T_i G_i q``, shape (..., N, 3) [m]."""
+        q2, _, batch = self._states(q, None)
+        return np.einsum("naj,sj->sna", self._B, q2).reshape(batch + (self.n_isolators, 3))
+
+    def tangent_stiffness(self, q=None, *, method="compiled"):
+        """Analytic tangent stiffness ``dR/dq`` at ``q`` (default: rest), (..., 6, 6) [N/m]."""
+        self._check_method(method)
+        q2, qd2, batch = self._states(np.zeros(6) if q is None else q, None)
+        if method == "reference":
+            _, _, _, k = self._reference_local(q2, qd2)
+            out = np.einsum("naj,sna,nal->sjl", self._B, k, self._B)
+        else:
+            out = np.empty((q2.shape[0], 6, 6))
+            kernels.batch_tangent_stiffness(q2, self._B, self._kind, self._params, out)
+        return out.reshape(batch + (6, 6))
+
+    def __repr__(self):
+        return (f"System(mass={self.body.mass:g}, n_isolators={self.n_isolators}, "
+                f"linear={self.is_linear})")
