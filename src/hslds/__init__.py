@@ -28,8 +28,29 @@ from .model import (
 
 __version__ = "0.1.0"
 
+# Higher-layer entry points, imported on first use so that `import hslds` stays light.
+_LAZY = {
+    "static_equilibrium": "hslds.solvers.statics",
+    "inclination_check": "hslds.analysis.inclination",
+    "transmissibility": "hslds.analysis.transmissibility",
+    "load_config": "hslds.model.config",
+}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'hslds' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(list(globals()) + list(_LAZY))
+
 __all__ = [
     "RigidBody", "Isolator", "System", "Excitation", "PaperUnits",
     "ForceLaw", "PolynomialLaw", "LinearLaw", "CubicLaw", "SnubberLaw", "ThreeSpringLaw",
     "hslds_coefficients", "hslds_law", "modes", "linear_transmissibility", "__version__",
+    *_LAZY,
 ]

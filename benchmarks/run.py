@@ -1,0 +1,25 @@
+"""`make bench`: run every benchmarks/bench_*.py `main()` in one process and print its report.
+
+Benchmarks print ratios measured side by side in the same run, never pass/fail on
+absolute times.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+import time
+from pathlib import Path
+
+here = Path(__file__).parent
+only = sys.argv[1:]
+for path in sorted(here.glob("bench_*.py")):
+    if only and not any(o in path.stem for o in only):
+        continue
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    print(f"\n=== {path.stem} ===", flush=True)
+    t0 = time.perf_counter()
+    mod.main()
+    print(f"--- {path.stem}: {time.perf_counter() - t0:.1f} s wall", flush=True)
