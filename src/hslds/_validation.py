@@ -36,7 +36,14 @@ def as_real_array(name: str, value, shape: tuple | None = None, *, allow_batch: 
     leading axes are accepted (a batch of states).
     """
     try:
-        arr = np.asarray(value, dtype=float)
+        # strings (e.g. "1.5" from a config file) and complex numbers are not silently
+        # converted: numpy would parse the first and drop the imaginary part of the second
+        raw = value if isinstance(value, np.ndarray) else np.asarray(value)
+        if raw.dtype.kind in "USV" or np.iscomplexobj(raw):
+            raise TypeError
+        if raw.dtype.kind == "O" and any(v is None for v in raw.flat):
+            raise TypeError
+        arr = np.asarray(raw, dtype=float)
     except (TypeError, ValueError):
         raise ValueError(
             f"parameter '{name}' = {describe(value)}: must be a real number array"

@@ -48,6 +48,9 @@ class Modes:
         kinetic energy in coordinate d; each column sums to 1.
     q0 : ndarray (6,)
         The state the system was linearised at.
+    zero_tolerance : float
+        Eigenvalues with ``|lambda| <=`` this (1e-10 times the largest) are set to 0:
+        a zero-stiffness direction (exact QZS at rest), neither stable nor unstable.
     """
 
     eigenvalues: np.ndarray
@@ -55,10 +58,17 @@ class Modes:
     shapes: np.ndarray
     energy: np.ndarray
     q0: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    zero_tolerance: float = 0.0
 
     @property
     def unstable(self) -> np.ndarray:
-        return self.eigenvalues < 0
+        """True for a direction with negative tangent stiffness (beyond round-off)."""
+        return self.eigenvalues < -self.zero_tolerance
+
+    @property
+    def zero(self) -> np.ndarray:
+        """True for a mode whose eigenvalue is zero to round-off (e.g. exact QZS at rest)."""
+        return np.abs(self.eigenvalues) <= self.zero_tolerance
 
     @property
     def frequencies_hz(self) -> np.ndarray:
@@ -71,7 +81,8 @@ class Modes:
 
     def table(self, frequency_scale: float = 1.0, unit: str = "") -> str:
         """Plain-text mode table: frequency, dominant DOF, energy percentages."""
-        head = f"{'mode':>4} {'freq' + (' [' + unit + ']' if unit else ''):>14} {'dominant':>8} " + " ".join(
+        freq_label = "freq" + (f" [{unit}]" if unit else "")
+        head = f"{'mode':>4} {freq_label:>14} {'dominant':>8} " + " ".join(
             f"{d:>6}" for d in DOF_NAMES)
         lines = [head]
         for j in range(6):
@@ -81,6 +92,54 @@ class Modes:
                 + " ".join(f"{100 * self.energy[d, j]:>5.1f}%" for d in range(6))
             )
         return "\n".join(lines)
+
+    def plot(self, ax=None, *, frequency_scale: float = 1.0, unit: str = ""):
+        """Stacked bars of the modal kinetic-energy distribution, one bar per mode.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+            Axes to draw on; a new figure is made when omitted.
+        frequency_scale, unit : float, str
+            Factor and unit label for the frequencies printed under the bars (e.g.
+            ``units.omega_n / (2 pi)`` and ``"Hz"``; default: the raw frequencies).
+
+        Returns
+        -------
+        matplotlib Axes
+        """
+        from ..plotting import new_axes, style_context
+
+        with style_context():
+            _, ax = new_axes(ax)
+            x = np.arange(1, 7)
+            bottom = np.zeros(6)
+            pct = 100.0 * self.energy
+            for d, name in enumerate(DOF_NAMES):
+                # negative fractions (products of inertia) are drawn below the axis
+                ax.bar(x, pct[d], bottom=np.where(pct[d] >= 0, bottom, 0.0), label=name,
+                       width=0.7)
+                bottom = bottom + np.maximum(pct[d], 0.0)
+            labels = [f"{j}\n{self.frequencies[j - 1] * frequency_scale:.4g}"
+                      + ("\n(unstable)" if self.unstable[j - 1] else "") for j in x]
+            ax.set_xticks(x, labels)
+            ax.set_xlabel("mode\nfrequency" + (f" [{unit}]" if unit else ""))
+            ax.set_ylabel("kinetic energy [%]")
+            ax.set_ylim(min(0.0, float(np.min(pct)) - 2.0), 105.0)
+            ax.legend(ncols=6, loc="upper center", bbox_to_anchor=(0.5, 1.12))
+        return ax
+
+    def _repr_html_(self):
+        head = "".join(f"<th>{d}</th>" for d in DOF_NAMES)
+        rows = []
+        for j in range(6):
+            flag = " (unstable)" if self.unstable[j] else (" (zero)" if self.zero[j] else "")
+            cells = "".join(f"<td>{100 * self.energy[d, j]:.1f}%</td>" for d in range(6))
+            rows.append(f"<tr><td>{j + 1}</td><td>{self.frequencies[j]:.5g}{flag}</td>"
+                        f"<td>{self.dominant[j]}</td>{cells}</tr>")
+        return ("<table><caption>Undamped modes, kinetic-energy distribution</caption>"
+                f"<tr><th>mode</th><th>frequency</th><th>dominant</th>{head}</tr>"
+                + "".join(rows) + "</table>")
 
     def to_xarray(self):
         import xarray as xr
@@ -115,15 +174,19 @@ def modes(system: System, q0=None) -> Modes:
     ``e_dj = phi_dj (M phi_j)_d / (phi_j^T M phi_j)`` (the table mount designers use to
     judge decoupling); they may be slightly negative with products of inertia.
     """
+    _check_system(system)
     q0 = np.zeros(6) if q0 is None else as_real_array("q0", q0, (6,))
     K = system.tangent_stiffness(q0)
     K = 0.5 * (K + K.T)
     M = system.mass_matrix
     lam, phi = scipy.linalg.eigh(K, M)
+    # eigenvalues within round-off of zero (exact QZS at rest) are zero, not unstable
+    tol = 1e-10 * max(float(np.max(np.abs(lam))), np.finfo(float).tiny)
+    lam = np.where(np.abs(lam) <= tol, 0.0, lam)
     freq = np.sign(lam) * np.sqrt(np.abs(lam))
     Mphi = M @ phi
     energy = phi * Mphi / np.sum(phi * Mphi, axis=0, keepdims=True)
-    return Modes(lam, freq, phi, energy, q0)
+    return Modes(lam, freq, phi, energy, q0, tol)
 
 
 @dataclass(frozen=True, eq=False)
@@ -149,6 +212,63 @@ class LinearTransmissibility:
     transmitted: np.ndarray
     q0: np.ndarray
 
+    def plot(self, ax=None, *, directions=("x", "y", "z"), xscale: str = "linear",
+             frequency_scale: float = 1.0, unit: str = ""):
+        """Draw ``T_v`` [dB] against frequency for the excited force directions.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+            Axes to draw on; a new figure is made when omitted.
+        directions : sequence of {"x", "y", "z"}
+            Directions to draw; those without a force component (NaN) are skipped.
+        xscale : {"linear", "log"}
+        frequency_scale, unit : float, str
+            Factor and label for the frequency axis (e.g. ``omega_n / (2 pi)``, "Hz").
+
+        Returns
+        -------
+        matplotlib Axes
+        """
+        from ..plotting import new_axes, style_context
+
+        if xscale not in ("linear", "log"):
+            raise ValueError(f"parameter 'xscale' = {xscale!r}: must be 'linear' or 'log'")
+        for d in directions:
+            if d not in ("x", "y", "z"):
+                raise ValueError(
+                    f"parameter 'directions' contains {d!r}: must be 'x', 'y' or 'z'")
+        with style_context():
+            _, ax = new_axes(ax)
+            f = self.omega * frequency_scale
+            for d in directions:
+                col = "xyz".index(d)
+                if np.all(np.isnan(self.db[:, col])):
+                    continue
+                # fixed colour per direction, whichever directions are drawn
+                ax.plot(f, self.db[:, col], color=f"C{col}", label=f"$T_{d}$ (linear)")
+            ax.axhline(0.0, color="0.5", lw=0.6)
+            ax.set_xscale(xscale)
+            ax.set_xlabel("frequency" + (f" [{unit}]" if unit else r" $\Omega$"))
+            ax.set_ylabel("force transmissibility [dB]")
+            ax.legend()
+        return ax
+
+    def _repr_html_(self):
+        rows = []
+        for col, d in enumerate("xyz"):
+            v = self.db[:, col]
+            if np.all(np.isnan(v)):
+                rows.append(f"<tr><td>T_{d}</td><td colspan=3>not excited</td></tr>")
+                continue
+            k = int(np.nanargmax(v))
+            rows.append(f"<tr><td>T_{d}</td><td>{v[k]:.2f} dB</td><td>{self.omega[k]:.4g}</td>"
+                        f"<td>{v[-1]:.2f} dB</td></tr>")
+        return ("<table><caption>Linear force transmissibility, "
+                f"{self.omega.size} frequencies in [{self.omega[0]:.4g}, {self.omega[-1]:.4g}]"
+                "</caption><tr><th></th><th>peak</th><th>at frequency</th>"
+                "<th>at highest frequency</th></tr>" + "".join(rows) + "</table>")
+
     def to_xarray(self):
         import xarray as xr
 
@@ -167,6 +287,7 @@ def linear_transmissibility(system: System, excitation: Excitation, omega, q0=No
     ``F_t = sum_i T_i^T (K_i + i Omega C_i) T_i G_i Q``. For a linear system this is the
     exact steady state every nonlinear solver must reproduce at small amplitude.
     """
+    _check_system(system)
     if not isinstance(excitation, Excitation):
         raise ValueError(f"parameter 'excitation' = {excitation!r}: must be a hslds.Excitation")
     w = check_frequencies(omega)
@@ -185,12 +306,24 @@ def linear_transmissibility(system: System, excitation: Excitation, omega, q0=No
     Ft = np.empty((w.size, 3), dtype=complex)
     for n, W in enumerate(w):
         D = -W * W * M + 1j * W * C + Kt
-        Q[n] = np.linalg.solve(D, A[n])
+        try:
+            Q[n] = np.linalg.solve(D, A[n])
+        except np.linalg.LinAlgError:
+            raise ValueError(
+                f"parameter 'omega' contains {float(W)!r}: the dynamic stiffness is singular "
+                "there (an undamped natural frequency, or a zero-stiffness undamped direction); "
+                "add damping or move the frequency"
+            ) from None
         Ft[n] = (Ak + 1j * W * Ac) @ Q[n]
     ref = np.abs(A[:, :3])
     with np.errstate(divide="ignore", invalid="ignore"):
         db = np.where(ref > 0, 20 * np.log10(np.abs(Ft) / np.where(ref > 0, ref, 1.0)), np.nan)
     return LinearTransmissibility(w, db, Q, Ft, q0)
+
+
+def _check_system(system):
+    if not isinstance(system, System):
+        raise ValueError(f"parameter 'system' = {system!r}: must be a hslds.System")
 
 
 def _local_tangents(system: System, q0):

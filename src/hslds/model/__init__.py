@@ -2,7 +2,7 @@
 
 from .body import RigidBody
 from .excitation import Excitation
-from .isolator import Isolator
+from .isolator import Isolator, orientation_from_euler
 from .laws import (
     CubicLaw,
     ForceLaw,
@@ -19,5 +19,5 @@ from .units import PaperUnits
 __all__ = [
     "RigidBody", "Isolator", "System", "Excitation", "PaperUnits", "DOF_NAMES",
     "ForceLaw", "PolynomialLaw", "LinearLaw", "CubicLaw", "SnubberLaw", "ThreeSpringLaw",
-    "hslds_coefficients", "hslds_law",
+    "hslds_coefficients", "hslds_law", "orientation_from_euler",
 ]

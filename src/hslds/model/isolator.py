@@ -9,7 +9,7 @@ import numpy as np
 from .._validation import as_real_array
 from .laws import ForceLaw, PolynomialLaw
 
-__all__ = ["Isolator"]
+__all__ = ["Isolator", "orientation_from_euler"]
 
 AXES = ("x", "y", "z")
 
@@ -22,6 +22,48 @@ def _check_rotation(R) -> np.ndarray:
             "rotation matrix (orthonormal, determinant +1)"
         )
     return R
+
+
+def orientation_from_euler(angles_deg, sequence: str = "xyz") -> np.ndarray:
+    """Orientation ``T_i`` (global-to-isolator rotation) from Euler angles in degrees.
+
+    Parameters
+    ----------
+    angles_deg : array_like, shape (3,)
+        Rotation angles [deg] about the axes named in ``sequence``, applied in order.
+    sequence : str
+        Three axis letters: lower case ``"xyz"`` for rotations about the fixed global
+        axes (extrinsic), upper case ``"XYZ"`` for rotations about the moving axes
+        (intrinsic), as in :meth:`scipy.spatial.transform.Rotation.from_euler`.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        ``T = R^T`` where ``R`` rotates the global axes onto the isolator's axes: row k
+        of ``T`` is the isolator's k-th axis in global coordinates, and a global vector
+        ``v`` has local components ``T v``. Example: ``(0, 30, 0)`` tilts the
+        isolator's z axis by 30 degrees towards +x.
+
+    Notes
+    -----
+    ``T_i`` of paper Eq. (1) (``C_i = T_i^T diag(c) T_i``, likewise ``K_il``, ``K_in``).
+    """
+    from scipy.spatial.transform import Rotation
+
+    a = as_real_array("angles_deg", angles_deg, (3,))
+    if (not isinstance(sequence, str) or len(sequence) != 3
+            or not (set(sequence) <= set("xyz") or set(sequence) <= set("XYZ"))
+            or sequence[0] == sequence[1] or sequence[1] == sequence[2]):
+        raise ValueError(
+            f"parameter 'sequence' = {sequence!r}: must be three axis letters, all lower "
+            "case (extrinsic, e.g. 'xyz', 'zxz') or all upper case (intrinsic, e.g. 'XYZ'), "
+            "no axis twice in a row"
+        )
+    R = Rotation.from_euler(sequence, a, degrees=True).as_matrix()
+    T = np.ascontiguousarray(R.T)
+    # snap round-off so that e.g. 90-degree rotations give exact zeros and ones
+    T[np.abs(T) < 1e-15] = 0.0
+    return T
 
 
 @dataclass(frozen=True, eq=False)
@@ -42,7 +84,9 @@ class Isolator:
         Rotation matrix ``T_i`` of paper Eq. (1) from global to isolator axes
         (identity by default).
     laws : sequence of 3 ForceLaw, optional
-        Any force laws for the three local axes; replaces ``k_linear``/``k_cubic``.
+        Any force laws for the three local axes; replaces ``k_linear``/``k_cubic``
+        (then ``k_linear`` holds each law's tangent stiffness at rest and ``k_cubic``
+        zeros).
 
     Notes
     -----
@@ -74,6 +118,11 @@ class Isolator:
                 for a in range(3)
             )
         else:
+            if self.k_linear is not None or np.any(np.asarray(self.k_cubic) != 0):
+                raise ValueError(
+                    f"parameters 'laws' and 'k_linear'/'k_cubic' = {self.k_linear!r}/"
+                    f"{self.k_cubic!r} both given: give either laws or the stiffnesses"
+                )
             laws = tuple(self.laws)
             if len(laws) != 3 or not all(isinstance(w, ForceLaw) for w in laws):
                 raise ValueError(

@@ -106,6 +106,15 @@ def tangent_stiffness(q, B, kind, params, K):
                     K[r, c] += br * B[i, a, c]
 
 
+@numba.njit(cache=True)
+def all_finite(a):
+    """True when every entry of the 1-D float array ``a`` is finite (fast input check)."""
+    for k in range(a.shape[0]):
+        if not np.isfinite(a[k]):
+            return False
+    return True
+
+
 # ---------------------------------------------------------------- batch wrappers
 @numba.njit(cache=True)
 def batch_generalized_force(q, qd, B, kind, params, damp, out):

@@ -302,7 +302,10 @@ def hslds_coefficients(l_hat: float, stiffness_ratio: float = 1.0) -> tuple[floa
     """
     l = check_in_range("l_hat", l_hat, 0.0, 1.0, low_open=True)
     a = check_positive("stiffness_ratio", stiffness_ratio, allow_zero=True)
-    return 1.0 - 2.0 * a * (1.0 - l) / l, a * (1.0 - l * l) / l**3
+    # k_lz = 1 - 2 a (1 - l)/l written as (l (1 + 2 a) - 2 a)/l: the same number, but the
+    # float nearest 2/3 then gives k_lz = 0 exactly instead of -2.2e-16 (a spurious
+    # negative stiffness at QZS)
+    return (l * (1.0 + 2.0 * a) - 2.0 * a) / l, a * (1.0 - l * l) / l**3
 
 
 def hslds_law(l_hat: float, k_z: float = 1.0, length: float = 1.0,

@@ -34,6 +34,20 @@ def _describe_direction(v: np.ndarray) -> str:
     return "combination " + " ".join(parts)
 
 
+def _describe_null_space(V: np.ndarray) -> str:
+    """Readable names of the directions spanned by the orthonormal columns of ``V`` (6, r)."""
+    proj = np.sum(V * V, axis=1)  # squared length of each unit DOF's projection
+    pure = [j for j in range(6) if proj[j] > 1.0 - 1e-9]
+    names = [_DOF_WORDS[DOF_NAMES[j]] for j in pure]
+    if len(pure) < V.shape[1]:
+        # remove the pure coordinate directions, describe an orthonormal rest
+        E = np.eye(6)[:, pure]
+        R = V - E @ (E.T @ V)
+        u, sv, _ = np.linalg.svd(R, full_matrices=False)
+        names += [_describe_direction(u[:, k]) for k in range(V.shape[1] - len(pure))]
+    return ", ".join(names)
+
+
 class System:
     """A rigid body supported by isolators: ``M q'' + R(q, q') = F(t)`` (paper Eq. 1).
 
@@ -113,18 +127,47 @@ class System:
     def _check_restrained(self):
         s = np.array([[1.0 if w.restrains else 0.0 for w in iso.laws] for iso in self.isolators])
         K = np.einsum("naj,na,nak->jk", self._B, s, self._B)
-        w, v = np.linalg.eigh(K)
+        # K is scaled like (position)^2 in its rotational block; normalise it so that the
+        # tolerance does not depend on the length unit
+        d = np.sqrt(np.maximum(np.diag(K), 0.0))
+        # a diagonal at round-off level (e.g. a tilted axis that cancels) is a zero one:
+        # dividing by it would amplify the round-off of its row
+        d[d <= 1e-8 * max(float(d.max()), np.finfo(float).tiny)] = 1.0
+        Kn = K / np.outer(d, d)
+        w, v = np.linalg.eigh(Kn)
         tol = 1e-10 * max(w[-1], 1.0)
-        if w[0] <= tol:
+        null = w <= tol
+        if np.any(null):
+            # null directions of K itself are D^-1 v; orthonormalise them for naming
+            Vk, _ = np.linalg.qr(v[:, null] / d[:, None])
+            what = _describe_null_space(Vk)
+            plural = "directions" if np.count_nonzero(null) > 1 else "direction"
             raise ValueError(
-                "parameter 'isolators': the isolator set leaves the rigid-body direction "
-                f"{_describe_direction(v[:, 0])} unrestrained (singular stiffness); "
-                "every direction must be resisted by at least one isolator axis"
+                f"parameter 'isolators': the isolator set leaves the rigid-body {plural} "
+                f"{what} unrestrained (singular stiffness); every direction must be "
+                "resisted by at least one isolator axis"
             )
 
     # ---------------------------------------------------------------- state handling
     @staticmethod
+    def _fast_state(a):
+        """``a`` as a (S, 6) float array if it already is a finite C-contiguous one."""
+        if (type(a) is np.ndarray and a.dtype == np.float64 and a.ndim >= 1
+                and a.shape[-1] == 6 and a.flags.c_contiguous):
+            flat = a.reshape(-1, 6)
+            if kernels.all_finite(flat.reshape(-1)):
+                return flat
+        return None
+
+    @staticmethod
     def _states(q, qdot):
+        # hot path (solvers call this per step): finite contiguous float arrays skip the
+        # general conversion; anything else goes through the checks with their messages
+        fq = System._fast_state(q)
+        if fq is not None:
+            fqd = np.zeros_like(fq) if qdot is None else System._fast_state(qdot)
+            if fqd is not None and fqd.shape == fq.shape:
+                return fq, fqd, q.shape[:-1]
         q = as_real_array("q", q, (6,), allow_batch=True)
         if qdot is None:
             qd = np.zeros_like(q)

@@ -41,7 +41,9 @@ class PaperUnits:
         check_positive("mass", self.mass)
         check_positive("k_z", self.k_z)
         check_positive("l_c", self.l_c)
-        if int(self.n_isolators) != self.n_isolators or self.n_isolators < 1:
+        n = self.n_isolators
+        if (isinstance(n, bool) or not isinstance(n, (int, np.integer, float, np.floating))
+                or not np.isfinite(n) or int(n) != n or n < 1):
             raise ValueError(
                 f"parameter 'n_isolators' = {self.n_isolators!r}: must be a positive integer"
             )
