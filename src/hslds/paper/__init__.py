@@ -9,8 +9,10 @@ from .raft import (
     standard_system_si,
     vertical_excitation,
 )
+from .swing import SwingResponse, swing_response
 
 __all__ = [
+    "swing_response", "SwingResponse",
     "TABLE_1", "ECCENTRICITY", "raft_geometry", "standard_system", "standard_system_si",
     "vertical_excitation", "eccentric_excitation",
 ]

@@ -1,0 +1,395 @@
+"""Ship swing (roll, pitch, both) as static loads, the inclined equilibria and their modes.
+
+A ship's roll and pitch are slow next to the isolation frequencies, so the raft sees them
+quasi-statically: the weight turns in the ship-fixed frame. ``q = 0`` is the upright
+rated-load state with the weight ``(0, 0, -W)`` already balanced, so the load to add is the
+change of the weight vector, applied at the centre of gravity (no moment).
+
+Angle convention (paper Fig. 1, Eq. 9-10): *roll* ``rho`` turns the weight towards ``+x``
+(load in the XOZ plane), *pitch* ``phi`` towards ``+y`` (YOZ plane).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._validation import as_real_array, check_positive
+from ..model import DOF_NAMES, System
+from .linear import modes
+
+__all__ = [
+    "ANGLE_LIMIT_DEG",
+    "check_angles",
+    "roll_load",
+    "pitch_load",
+    "gravity_direction",
+    "gravity_load",
+    "swing_load",
+    "SwingCurve",
+    "swing_equilibria",
+]
+
+#: swing angles must lie strictly inside (-90, 90) degrees
+ANGLE_LIMIT_DEG = 90.0
+
+SEQUENCES = ("roll-pitch", "pitch-roll", "axis-inclinations")
+
+
+def check_angles(name: str, angles, angle_unit: str = "deg") -> np.ndarray:
+    """Validate swing angles and return them in radians (same shape, at least 1-D).
+
+    Raises ValueError unless every angle is finite and strictly inside (-90, 90) degrees.
+    """
+    if angle_unit not in ("deg", "rad"):
+        raise ValueError(f"parameter 'angle_unit' = {angle_unit!r}: must be 'deg' or 'rad'")
+    a = np.atleast_1d(as_real_array(name, angles))
+    deg = a if angle_unit == "deg" else np.rad2deg(a)
+    bad = np.abs(deg) >= ANGLE_LIMIT_DEG
+    if np.any(bad):
+        v = float(a[bad].flat[0])
+        raise ValueError(
+            f"parameter '{name}' contains {v!r} {angle_unit}: every swing angle must be inside "
+            "(-90, 90) degrees (beyond 90 degrees the raft is upside down)"
+        )
+    return np.deg2rad(deg)
+
+
+def roll_load(weight, roll, *, angle_unit: str = "deg") -> np.ndarray:
+    """Paper Eq. (9): ``F_x = G sin(rho)``, ``F_z = G (1 - cos(rho))``; shape (n, 6).
+
+    Parameters
+    ----------
+    weight : float
+        Weight ``G`` supported at rated load [N] (the paper's dimensionless ``G``), > 0.
+    roll : float or array_like
+        Roll angles ``rho`` [deg, or rad with ``angle_unit="rad"``] in (-90, 90) deg.
+
+    Notes
+    -----
+    Li, Shuai & Ma (2024), Eq. (9); exact for roll alone (see :func:`gravity_load`).
+    """
+    G = check_positive("weight", weight)
+    r = check_angles("roll", roll, angle_unit)
+    F = np.zeros(r.shape + (6,))
+    F[..., 0] = G * np.sin(r)
+    F[..., 2] = G * (1.0 - np.cos(r))
+    return F
+
+
+def pitch_load(weight, pitch, *, angle_unit: str = "deg") -> np.ndarray:
+    """Paper Eq. (10): ``F_y = G sin(phi)``, ``F_z = G (1 - cos(phi))``; shape (n, 6)."""
+    G = check_positive("weight", weight)
+    p = check_angles("pitch", pitch, angle_unit)
+    F = np.zeros(p.shape + (6,))
+    F[..., 1] = G * np.sin(p)
+    F[..., 2] = G * (1.0 - np.cos(p))
+    return F
+
+
+def gravity_direction(roll, pitch, *, sequence: str = "roll-pitch",
+                      angle_unit: str = "deg") -> np.ndarray:
+    """Unit weight direction in the ship-fixed (raft) frame after roll and pitch, (n, 3).
+
+    Parameters
+    ----------
+    roll, pitch : float or array_like
+        Angles (broadcast together) in (-90, 90) deg.
+    sequence : {"roll-pitch", "pitch-roll", "axis-inclinations"}
+        ``"roll-pitch"``: the ship rolls by ``rho`` about its y axis, then pitches by
+        ``phi`` about its rolled x axis, giving ``(sin rho, cos rho sin phi,
+        -cos rho cos phi)``. ``"pitch-roll"``: the other order, ``(sin rho cos phi,
+        sin phi, -cos rho cos phi)``. ``"axis-inclinations"``: ``rho`` and ``phi`` are the
+        angles the raft's x and y axes make with the horizontal, ``(sin rho, sin phi,
+        -sqrt(1 - sin^2 rho - sin^2 phi))``; symmetric in the two angles.
+
+    Notes
+    -----
+    All three reduce to the directions behind paper Eq. (9) and (10) when one angle is
+    zero; they differ at order ``rho^2 phi`` when both act (class rules combine heel and
+    trim without fixing an order).
+    """
+    if sequence not in SEQUENCES:
+        raise ValueError(f"parameter 'sequence' = {sequence!r}: must be one of {SEQUENCES}")
+    r = check_angles("roll", roll, angle_unit)
+    p = check_angles("pitch", pitch, angle_unit)
+    r, p = np.broadcast_arrays(r, p)
+    sr, cr, sp, cp = np.sin(r), np.cos(r), np.sin(p), np.cos(p)
+    if sequence == "roll-pitch":
+        g = np.stack([sr, cr * sp, -cr * cp], axis=-1)
+    elif sequence == "pitch-roll":
+        g = np.stack([sr * cp, sp, -cr * cp], axis=-1)
+    else:
+        h = 1.0 - sr**2 - sp**2
+        if np.any(h < 0):
+            raise ValueError(
+                "parameters 'roll', 'pitch': with sequence='axis-inclinations' "
+                "sin^2(roll) + sin^2(pitch) must be <= 1"
+            )
+        g = np.stack([sr, sp, -np.sqrt(h)], axis=-1)
+    return g
+
+
+def gravity_load(weight, roll=0.0, pitch=0.0, *, sequence: str = "roll-pitch",
+                 angle_unit: str = "deg") -> np.ndarray:
+    """Exact swing load: the change of the weight vector in the raft frame, shape (n, 6).
+
+    ``F = W (g_hat(rho, phi) - (0, 0, -1))`` applied at the centre of gravity, moments zero.
+    With ``pitch = 0`` this is paper Eq. (9), with ``roll = 0`` Eq. (10).
+
+    Notes
+    -----
+    Li, Shuai & Ma (2024), Eq. (9)-(10) generalised to combined roll and pitch; PHYSICS.md
+    §2. The weight acts at the centre of gravity, about which q is defined, so it exerts no
+    moment, whatever the body's own small rotation q[3:].
+    """
+    W = check_positive("weight", weight)
+    g = gravity_direction(roll, pitch, sequence=sequence, angle_unit=angle_unit)
+    F = np.zeros(g.shape[:-1] + (6,))
+    F[..., :3] = W * g
+    F[..., 2] += W
+    return F
+
+
+def swing_load(weight, roll=0.0, pitch=0.0, *, load: str = "exact", sequence="roll-pitch",
+               angle_unit: str = "deg") -> np.ndarray:
+    """Swing load by the exact weight direction (``load="exact"``) or the sum of the
+    paper's Eq. (9) and (10) (``load="superposition"``), shape (n, 6)."""
+    if load == "exact":
+        return gravity_load(weight, roll, pitch, sequence=sequence, angle_unit=angle_unit)
+    if load == "superposition":
+        r, p = np.broadcast_arrays(np.atleast_1d(np.asarray(roll, float)),
+                                   np.atleast_1d(np.asarray(pitch, float)))
+        return (roll_load(weight, r, angle_unit=angle_unit)
+                + pitch_load(weight, p, angle_unit=angle_unit))
+    raise ValueError(f"parameter 'load' = {load!r}: must be 'exact' or 'superposition'")
+
+
+@dataclass(frozen=True, eq=False)
+class SwingCurve:
+    """Equilibria of a system along a sequence of swing angles, and their modes.
+
+    Attributes
+    ----------
+    roll, pitch : ndarray (n,)
+        Angles [deg].
+    loads : ndarray (n, 6)
+        Applied loads [N, N m].
+    q : ndarray (n, 6)
+        Equilibria ``[x, y, z, alpha, beta, gamma]`` [m, rad].
+    converged, stable : ndarray (n,) bool
+        Per angle (see :class:`hslds.solvers.statics.StaticEquilibrium`).
+    status : list of str
+    residual_norm : ndarray (n,)
+    deflections, isolator_forces : ndarray (n, N, 3)
+        Local deflections [m] and local isolator forces [N].
+    frequencies : ndarray (n, 6) or None
+        Undamped natural frequencies of the system linearised at each equilibrium,
+        ascending [rad/s or paper units] (negative: unstable direction, see
+        :class:`hslds.analysis.linear.Modes`); ``rest_frequencies`` at ``q = 0``.
+    n_iterations, n_force_evaluations : int
+        Solver cost over the whole curve; ``elapsed_s`` wall time.
+    """
+
+    roll: np.ndarray
+    pitch: np.ndarray
+    loads: np.ndarray
+    q: np.ndarray
+    converged: np.ndarray
+    stable: np.ndarray
+    status: list
+    residual_norm: np.ndarray
+    deflections: np.ndarray
+    isolator_forces: np.ndarray
+    frequencies: np.ndarray | None
+    rest_frequencies: np.ndarray | None
+    n_iterations: int
+    n_force_evaluations: int
+    elapsed_s: float
+    attrs: dict = field(default_factory=dict)
+
+    @property
+    def all_converged(self) -> bool:
+        return bool(np.all(self.converged))
+
+    @property
+    def message(self) -> str:
+        bad = np.flatnonzero(~self.converged)
+        if bad.size == 0:
+            return f"all {self.q.shape[0]} equilibria converged"
+        k = int(bad[0])
+        return (f"{bad.size} of {self.q.shape[0]} angles without an accepted equilibrium, "
+                f"first at roll {self.roll[k]:g} deg, pitch {self.pitch[k]:g} deg: "
+                f"{self.status[k]}")
+
+    def to_xarray(self):
+        import xarray as xr
+
+        n = self.q.shape[0]
+        data = {
+            "q": (("angle", "dof"), self.q, {"units": "m (translations), rad (rotations)"}),
+            "load": (("angle", "dof"), self.loads, {"units": "N (forces), N m (moments)"}),
+            "converged": ("angle", self.converged.astype(int)),
+            "stable": ("angle", self.stable.astype(int)),
+            "residual_norm": ("angle", self.residual_norm, {"units": "N, N m"}),
+            "deflection": (("angle", "isolator", "axis"), self.deflections,
+                           {"units": "m", "frame": "isolator axes"}),
+            "isolator_force": (("angle", "isolator", "axis"), self.isolator_forces,
+                               {"units": "N", "frame": "isolator axes"}),
+        }
+        if self.frequencies is not None:
+            data["frequency"] = (("angle", "mode"), self.frequencies,
+                                 {"units": "rad/s (paper units: omega/omega_n)",
+                                  "long_name": "natural frequency linearised at the "
+                                               "inclined equilibrium, ascending"})
+        return xr.Dataset(
+            data,
+            coords={"angle": np.arange(n), "roll": ("angle", self.roll, {"units": "deg"}),
+                    "pitch": ("angle", self.pitch, {"units": "deg"}),
+                    "dof": list(DOF_NAMES),
+                    "isolator": np.arange(1, self.deflections.shape[1] + 1),
+                    "axis": ["x", "y", "z"], "mode": np.arange(1, 7)},
+            attrs={**self.attrs, "n_iterations": self.n_iterations,
+                   "n_force_evaluations": self.n_force_evaluations,
+                   "all_converged": int(self.all_converged), "message": self.message},
+        )
+
+    def table(self, every: int = 1) -> str:
+        head = f"{'roll':>7} {'pitch':>7} " + " ".join(f"{d:>11}" for d in DOF_NAMES) + "  status"
+        lines = [head]
+        for k in range(0, self.q.shape[0], every):
+            lines.append(f"{self.roll[k]:>7.2f} {self.pitch[k]:>7.2f} "
+                         + " ".join(f"{v:>11.4g}" for v in self.q[k]) + f"  {self.status[k]}")
+        return "\n".join(lines)
+
+    def _repr_html_(self):
+        rows = "".join(
+            f"<tr><td>{self.roll[k]:.2f}</td><td>{self.pitch[k]:.2f}</td>"
+            + "".join(f"<td>{v:.4g}</td>" for v in self.q[k]) + f"<td>{self.status[k]}</td></tr>"
+            for k in range(0, self.q.shape[0], max(1, self.q.shape[0] // 12))
+        )
+        head = "".join(f"<th>{d}</th>" for d in DOF_NAMES)
+        return (f"<p><b>Swing equilibria</b>: {self.message}</p><table><tr><th>roll [deg]</th>"
+                f"<th>pitch [deg]</th>{head}<th>status</th></tr>{rows}</table>")
+
+    def plot(self, ax=None, what: str = "q"):
+        """Plot the equilibrium coordinates (``what="q"``) or the natural frequencies
+        (``what="frequencies"``) against the swing angle; returns the axes."""
+        from ..plotting import new_axes, style_context
+
+        if what not in ("q", "frequencies"):
+            raise ValueError(f"parameter 'what' = {what!r}: must be 'q' or 'frequencies'")
+        x = self.roll if np.ptp(self.roll) >= np.ptp(self.pitch) else self.pitch
+        xlabel = "roll angle [deg]" if x is self.roll else "pitch angle [deg]"
+        with style_context():
+            fig, ax = new_axes(ax)
+            if what == "q":
+                for j, name in enumerate(DOF_NAMES):
+                    if np.max(np.abs(self.q[:, j])) > 1e-9 * (np.max(np.abs(self.q)) + 1e-300):
+                        ax.plot(x, self.q[:, j], label=name)
+                ax.set_ylabel("equilibrium displacement [m or l_c; rad]")
+            else:
+                if self.frequencies is None:
+                    raise ValueError("this SwingCurve was computed with modes=False")
+                for j in range(6):
+                    ax.plot(x, self.frequencies[:, j], label=f"mode {j + 1}")
+                ax.set_ylabel("natural frequency at the inclined equilibrium\n"
+                              "[rad/s, or omega/omega_n in paper units]")
+            ax.set_xlabel(xlabel)
+            ax.legend()
+        return ax
+
+
+def swing_equilibria(system: System, weight, roll=0.0, pitch=0.0, *, angle_unit: str = "deg",
+                     load: str = "exact", sequence: str = "roll-pitch", stroke=None,
+                     with_modes: bool = True, find_all=None) -> SwingCurve:
+    """Static equilibrium of ``system`` at each swing angle, and the modes there.
+
+    Parameters
+    ----------
+    system : System
+    weight : float
+        Weight carried at rated load [N] (the paper's dimensionless ``G``).
+    roll, pitch : float or array_like
+        Angles, broadcast together (n,) [deg] in (-90, 90).
+    load : {"exact", "superposition"}
+        Weight direction exactly (:func:`gravity_load`) or the sum of Eq. (9) and (10).
+    sequence : str
+        Rotation convention of :func:`gravity_direction` for combined angles.
+    stroke : optional
+        Isolator stroke, as in :func:`hslds.static_equilibrium`.
+    with_modes : bool
+        Also linearise at each equilibrium and compute the natural frequencies
+        (:func:`hslds.modes`): the operating-point shift of the isolation.
+    find_all : bool, optional
+        Passed to :func:`hslds.static_equilibrium`.
+
+    Returns
+    -------
+    SwingCurve
+
+    Notes
+    -----
+    Each angle is solved from the previous equilibrium (continuation along the curve)
+    when that was stable, otherwise from rest. Li, Shuai & Ma (2024), Eq. (9)-(10), solved
+    on the full model Eq. (1) rather than the paper's reduced Eq. (3)-(4) (PHYSICS.md §2).
+    """
+    from ..solvers import statics
+
+    t0 = time.perf_counter()
+    if not isinstance(system, System):
+        raise ValueError(f"parameter 'system' = {system!r}: must be a hslds.System")
+    r_rad = check_angles("roll", roll, angle_unit)
+    p_rad = check_angles("pitch", pitch, angle_unit)
+    r_rad, p_rad = np.broadcast_arrays(r_rad, p_rad)
+    r_rad, p_rad = r_rad.ravel(), p_rad.ravel()
+    F = swing_load(weight, r_rad, p_rad, load=load, sequence=sequence, angle_unit="rad")
+    n = F.shape[0]
+    N = system.n_isolators
+    q = np.zeros((n, 6))
+    conv = np.zeros(n, bool)
+    stab = np.zeros(n, bool)
+    status = ["converged"] * n
+    res = np.zeros(n)
+    n_it = n_ev = 0
+    search = find_all is True or (find_all is None and statics.has_negative_stiffness(system))
+    todo = np.arange(n)
+    if not search:
+        # compiled fast path along the curve; anything doubtful is re-solved in full below
+        q, ok, _, _, counts = statics.solve_load_sequence(system, F)
+        n_it, n_ev = int(counts[0]), int(counts[1])
+        conv[ok] = stab[ok] = True
+        todo = np.flatnonzero(~ok)
+    for k in todo:
+        q_prev = q[k - 1] if k > 0 and conv[k - 1] and stab[k - 1] else None
+        sol = statics.static_equilibrium(system, F[k], q_start=q_prev, stroke=stroke,
+                                         find_all=find_all)
+        if not sol.converged and q_prev is not None:
+            # continuation from the neighbour failed: retry from rest before reporting
+            sol = statics.static_equilibrium(system, F[k], stroke=stroke, find_all=find_all)
+        q[k], conv[k], stab[k] = sol.q, sol.converged, sol.stable
+        status[k] = sol.status
+        n_it += sol.n_iterations
+        n_ev += sol.n_force_evaluations
+    res = np.max(np.abs(system.restoring_force(q) - F), axis=-1)
+    u = system.deflections(q)
+    f = np.einsum("nab,knb->kna", system.arrays[1], system.isolator_forces(q))
+    if stroke is not None:
+        s_arr = statics._stroke_array(stroke, N)
+        beyond = np.any(np.abs(u) > s_arr, axis=(1, 2)) & conv
+        for k in np.flatnonzero(beyond):
+            status[k] = "beyond_stroke"
+        conv &= ~beyond
+    freq = np.array([modes(system, qk).frequencies for qk in q]) if with_modes else None
+    rest = modes(system).frequencies if with_modes else None
+    return SwingCurve(
+        roll=np.rad2deg(r_rad), pitch=np.rad2deg(p_rad), loads=F, q=q, converged=conv,
+        stable=stab, status=status, residual_norm=res, deflections=u, isolator_forces=f,
+        frequencies=freq, rest_frequencies=rest, n_iterations=n_it, n_force_evaluations=n_ev,
+        elapsed_s=time.perf_counter() - t0,
+        attrs={"weight": float(weight), "load": load, "sequence": sequence,
+               "model": "full system (hslds.static_equilibrium)",
+               "source": "Li, Shuai & Ma (2024) Eq. 9-10; PHYSICS.md section 2"},
+    )

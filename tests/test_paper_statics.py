@@ -1,0 +1,252 @@
+"""The paper's swing statics (Eq. 3-10) and Figs. 2-5 with their claims.
+
+References: the general model solved by hslds.static_equilibrium (a second, independent
+method), the closed forms of PHYSICS.md §2, and the paper's statements with tolerances.
+"""
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from hslds.paper import TABLE_1, standard_system
+from hslds.paper.figures import VERDICTS, FigureResult
+from hslds.paper.figures.statics import fig02, fig03, fig04, fig05
+from hslds.paper.swing import (
+    eq3_static_residual,
+    eq4_static_residual,
+    eq5_qzs_closed_form,
+    eq7_els_rolling,
+    eq8_els_pitching,
+    isolator_cubic_root,
+    pitching_statics,
+    rolling_statics,
+    swing_response,
+)
+from hslds.solvers.statics import static_equilibrium
+
+ANG = np.linspace(0.5, 89.0, 60)
+A_X, H_C = TABLE_1["a_x"], TABLE_1["h_c"]
+
+
+def loads(G, deg):
+    r = np.deg2rad(deg)
+    return G * np.sin(r), G * (1 - np.cos(r))
+
+
+# ---------------------------------------------------------------------- Eq. 5 corrected
+@pytest.mark.parametrize("G", [1.0, 10.0])
+def test_corrected_eq5_against_numerical_equilibrium(G):
+    # Must show: corrected Eq. (5) vs the numerical equilibrium to 1e-10. The reduced
+    # model's statics are the full raft's under 4 G (PHYSICS.md §2); QZS l = 2/3
+    qzs = standard_system(2 / 3)
+    Fx, Fz = loads(G, ANG)
+    x5, z5, b5 = eq5_qzs_closed_form(Fx, Fz)
+    for k in range(ANG.size):
+        sol = static_equilibrium(qzs, [4 * Fx[k], 0, 4 * Fz[k], 0, 0, 0])
+        assert sol.converged
+        np.testing.assert_allclose(sol.q[[0, 2, 4]], [x5[k], z5[k], b5[k]], rtol=0, atol=1e-10)
+    # and it solves Eq. (3) itself
+    assert np.max(np.abs(eq3_static_residual(x5, z5, b5, Fx, Fz, 2 / 3))) < 1e-12
+
+
+def test_real_sign_preserving_cube_root_is_needed_below_8_degrees():
+    # PHYSICS.md §2: 4 a_x F_z - 4 a_z F_x < 0 for small angles (below ~8 deg at G = 10)
+    Fx, Fz = loads(10.0, np.array([2.0, 5.0, 7.5]))
+    arg = 4 * A_X * Fz - 4 * H_C * Fx
+    assert np.all(arg < 0)
+    x, z, beta = eq5_qzs_closed_form(Fx, Fz)
+    assert np.max(np.abs(eq3_static_residual(x, z, beta, Fx, Fz, 2 / 3))) < 1e-13
+    # the principal complex root (what a plain power (.)^(1/3) gives) is not an equilibrium
+    plus = (4 * A_X * Fz + 4 * H_C * Fx) ** (1 / 3)
+    minus_principal = (arg.astype(complex)) ** (1 / 3)
+    z_wrong = (plus + minus_principal) / (2 * np.cbrt(1.875))
+    assert np.all(np.abs(z_wrong.imag) > 0.1)
+
+
+def test_printed_eq5_is_not_an_equilibrium():
+    # the erratum: the printed Eq. (5) divides z by a_x k_nz and beta by 2 a_x only
+    Fx, Fz = loads(10.0, np.array([20.0, 60.0]))
+    plus, minus = np.cbrt(4 * H_C * Fx + 4 * A_X * Fz), np.cbrt(-4 * H_C * Fx + 4 * A_X * Fz)
+    z_pr = (minus + plus) / (A_X * 1.875)
+    b_pr = (plus - minus) / (2 * A_X)
+    x_pr = 4 * Fx + H_C * b_pr
+    assert np.max(np.abs(eq3_static_residual(x_pr, z_pr, b_pr, Fx, Fz, 2 / 3))) > 1.0
+
+
+def test_cubic_root_closed_form_all_regimes():
+    c = np.array([-50.0, -1e-9, 0.0, 1e-12, 3.0, 1e4])
+    for k_lz, k_nz in [(0.0, 1.875), (0.0015, 1.875), (0.5, 0.5625), (1.0, 0.0), (1.0, 1e-12)]:
+        u = isolator_cubic_root(k_lz, k_nz, c)
+        scale = np.maximum(np.abs(c), 1e-300)
+        assert np.all(np.abs(k_nz * u**3 + k_lz * u - c) <= 1e-13 * np.maximum(scale, 1.0))
+    with pytest.raises(ValueError, match="k_lz"):
+        isolator_cubic_root(-0.1, 1.0, 1.0)
+
+
+# ---------------------------------------------------------------------- Eq. 6, 7, 8
+@pytest.mark.parametrize("l_hat", [2 / 3, 0.667, 0.8, 0.9])
+def test_eq6_numerical_against_full_model_with_double_load(l_hat):
+    sys_ = standard_system(l_hat)
+    Fy, Fz = loads(10.0, ANG[::6])
+    y, z, a = pitching_statics(Fy, Fz, l_hat)
+    assert np.max(np.abs(eq4_static_residual(y, z, a, Fy, Fz, l_hat))) < 1e-12
+    for k in range(Fy.size):
+        sol = static_equilibrium(sys_, [0, 2 * Fy[k], 2 * Fz[k], 0, 0, 0])
+        np.testing.assert_allclose(sol.q[[1, 2, 3]], [y[k], z[k], a[k]], rtol=0, atol=1e-10)
+
+
+def test_eq7_eq8_are_the_els_limits():
+    Fx, Fz = loads(10.0, ANG)
+    np.testing.assert_allclose(rolling_statics(Fx, Fz, 1.0), eq7_els_rolling(Fx, Fz),
+                               rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(pitching_statics(Fx, Fz, 1.0), eq8_els_pitching(Fx, Fz),
+                               rtol=1e-13, atol=1e-13)
+    # Eq. (7) as printed: x = 4 F_x + 4 F_x a_z^2 / a_x^2, z = 4 F_z, beta = 4 a_z F_x / a_x^2
+    x, z, b = eq7_els_rolling(Fx, Fz)
+    np.testing.assert_allclose(x, 4 * Fx + 4 * Fx * H_C**2 / A_X**2, rtol=1e-15)
+    np.testing.assert_allclose(b, 4 * H_C * Fx / A_X**2, rtol=1e-15)
+
+
+def test_swing_response_models_and_load_share():
+    for motion, share in (("roll", 4.0), ("pitch", 2.0)):
+        paper = swing_response(motion, ANG, 10.0, 0.667, model="paper")
+        full = swing_response(motion, ANG, share * 10.0, 0.667, model="full")
+        assert paper.q.shape == (ANG.size, 6) and paper.model == "paper"
+        assert full.model == "full" and full.converged.all()
+        np.testing.assert_allclose(paper.q, full.q, rtol=0, atol=1e-10)
+    both = swing_response("roll+pitch", np.array([[10.0, 5.0], [20.0, -7.5]]), 1.0, 0.8,
+                          model="full")
+    assert both.q.shape == (2, 6) and both.q[1, 1] < 0
+    assert isinstance(both.to_xarray(), xr.Dataset)
+    bistable = swing_response("roll", [0.0, 10.0], 0.01, 0.6, model="full")
+    assert bistable.converged.all()
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"angles": [10.0, 90.0]}, "angles"),
+    ({"angles": [-90.0]}, "angles"),
+    ({"angles": [100.0]}, "angles"),
+    ({"G": 0.0}, "G"),
+    ({"G": -10.0}, "G"),
+    ({"motion": "yaw"}, "motion"),
+    ({"model": "exact"}, "model"),
+    ({"l_hat": 0.6}, "l_hat"),
+    ({"motion": "roll+pitch", "angles": [[1.0, 2.0]]}, "model"),
+])
+def test_swing_response_bad_input(kwargs, match):
+    args = {"motion": "roll", "angles": [10.0], "G": 1.0, "l_hat": 0.667, "model": "paper"}
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        swing_response(**args)
+
+
+# ---------------------------------------------------------------------- the paper's statements
+def test_g10_hslds_z_below_els_at_large_angles():
+    # Figs. 2(b), 3(b), 4: for G = 10 the HSLDS z response is below the ELS at large angles
+    # (from 10.2 deg roll / 15.4 deg pitch in the reduced models, 22 deg in the full raft,
+    # which carries a quarter / half of their isolator load)
+    big = np.linspace(25.0, 89.0, 65)
+    for motion in ("roll", "pitch"):
+        for model in ("paper", "full"):
+            h = swing_response(motion, big, 10.0, 0.667, model=model).q[:, 2]
+            e = swing_response(motion, big, 10.0, 1.0, model=model).q[:, 2]
+            assert np.all(h < e), (motion, model)
+            assert np.all(np.diff(e - h) > 0)  # the gap grows with the angle
+
+
+def test_lateral_responses_of_hslds_and_els_agree_within_one_percent():
+    # Figs. 2-3: "nearly equivalent in x and y": within 1 % of the plotted range (the
+    # pointwise gap is larger at small angles, where the soft QZS rotation is large)
+    angles = np.linspace(0.0, 89.0, 179)
+    for motion, j in (("roll", 0), ("pitch", 1)):
+        for G in (1.0, 10.0):
+            for model in ("paper", "full"):
+                h = swing_response(motion, angles, G, 0.667, model=model).q[:, j]
+                e = swing_response(motion, angles, G, 1.0, model=model).q[:, j]
+                assert np.max(np.abs(h - e)) <= 0.01 * np.max(np.abs(e)), (motion, G, model)
+
+
+def test_installation_height_effects_on_els():
+    # Fig. 5(b), Eq. (7): H_z does not change the ELS z; H_z = 0 minimises the ELS x
+    x = {}
+    for H_z in (0.0, 0.5, 1.0, 2.0):
+        r = swing_response("roll", ANG, 10.0, 1.0, H_z=H_z, model="paper").q
+        x[H_z] = r[:, 0]
+        np.testing.assert_allclose(r[:, 2], 4 * loads(10.0, ANG)[1], rtol=1e-13, atol=1e-14)
+    for H_z in (0.5, 1.0, 2.0):
+        assert np.all(x[0.0] < x[H_z])
+
+
+@pytest.fixture(scope="module")
+def figures():
+    """Each figure at its defaults, after a warm-up on a 3-point grid (imports and compiled
+    kernels), so ``elapsed_s`` is the function's own run time."""
+    out = {}
+    for f in (fig02, fig03, fig04, fig05):
+        f(angles=[0.0, 1.0, 2.0])
+        res = f()
+        out[res.number] = res
+    return out
+
+
+def test_fig4_ratio_angles_match_physics_md(figures):
+    # PHYSICS.md §2: roll ratio 12 % near 97 deg, pitch (Eq. 4) ratio 30 % near 61 deg
+    res = figures[4]
+    reach = res.metadata["ratio_target_angles_deg"]
+    assert abs(reach["paper/roll"] - 97.0) < 0.5
+    assert abs(reach["paper/pitch"] - 61.0) < 0.5
+    ratio = res.data["ratio_to_els"].sel(model="paper", motion="roll", l_hat=0.9)
+    assert 0.12 < float(ratio[-1]) < 0.14  # 13.1 % at 89 deg: 12 % not within (-90, 90)
+
+
+# ---------------------------------------------------------------------- figure contract
+@pytest.mark.parametrize("number", [2, 3, 4, 5])
+def test_figure_functions_contract(figures, number, tmp_path):
+    res = figures[number]
+    assert res.number == number
+    assert isinstance(res, FigureResult) and res.elapsed_s < 5.0  # brief: well under 5 s
+    assert isinstance(res.data, xr.Dataset)
+    for name, var in res.data.data_vars.items():
+        assert "units" in var.attrs, name
+    assert "source" in res.data.attrs and "full_model" in res.data.attrs
+    assert res.caption.startswith("Dimensionless displacement responses")
+    assert res.claims and all(c.verdict in VERDICTS for c in res.claims)
+    assert all(c.ours and c.paper for c in res.claims)
+    assert set(res.data.coords["model"].values) == {"paper", "full"}
+    from matplotlib.figure import Figure
+
+    assert isinstance(res.figure, Figure)
+    # PNG and CSV as the report writes them (FigureResult.save also writes .nc, which
+    # needs h5py: not installed in this environment, see the closing report)
+    png = tmp_path / f"{res.stem}.png"
+    res.figure.savefig(png, dpi=100)
+    assert png.stat().st_size > 10_000
+    csv = tmp_path / f"{res.stem}.csv"
+    res.data.to_dataframe().to_csv(csv)
+    assert csv.stat().st_size > 1_000
+
+
+def test_figure_claim_verdicts(figures):
+    by_id = {c.id: c for res in figures.values() for c in res.claims}
+    for cid in ("fig02.x_hslds_equals_els", "fig03.y_hslds_equals_els",
+                "fig02.z_hslds_below_els_G10", "fig03.z_hslds_below_els_G10",
+                "fig02.z_G1", "fig05.hz_no_effect_els_z", "fig05.hz0_minimises_els_x",
+                "fig05.hz_no_effect_els_z.full", "fig05.hz0_minimises_els_x.full"):
+        assert by_id[cid].verdict == "reproduced", cid
+    # "always greater" (pitch, G = 1) fails beyond about 51 deg
+    assert by_id["fig03.z_G1"].verdict == "differs"
+    # Fig. 4: "about 12 % and 30 %" cannot both hold for one angle range (PHYSICS.md §2)
+    assert by_id["fig04.roll_ratio_12pct"].verdict == "differs"
+    assert "96.9 deg" in by_id["fig04.roll_ratio_12pct"].ours
+    assert "61.4 deg" in by_id["fig04.pitch_ratio_30pct"].ours
+
+
+def test_figure_bad_input():
+    with pytest.raises(ValueError, match="angles"):
+        fig02(angles=[0.0, 45.0, 90.0])
+    with pytest.raises(ValueError, match="G"):
+        fig03(G=(1.0, -1.0))
+    with pytest.raises(ValueError, match="l_hats"):
+        fig04(l_hats=(0.667, 0.9))
+    with pytest.raises(ValueError, match="H_z"):
+        fig05(H_z=(0.5, 1.0))

@@ -1,0 +1,142 @@
+"""Swing loads (paper Eq. 9-10 and the exact weight direction), swing curves and the
+operating-point shift of the natural frequencies."""
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+import hslds
+from hslds.analysis.swing import (
+    gravity_direction,
+    gravity_load,
+    pitch_load,
+    roll_load,
+    swing_equilibria,
+    swing_load,
+)
+from hslds.paper import standard_system
+from hslds.solvers.statics import static_equilibrium
+
+ANGLES = np.array([-60.0, -22.5, -5.0, 0.0, 3.0, 15.0, 45.0, 89.0])
+
+
+@pytest.mark.parametrize("sequence", ["roll-pitch", "pitch-roll", "axis-inclinations"])
+def test_exact_weight_direction_reduces_to_eq9_and_eq10(sequence):
+    # paper Eq. (9): F_x = G sin rho, F_z = G (1 - cos rho); Eq. (10) likewise with F_y
+    G = 7.0
+    r = np.deg2rad(ANGLES)
+    eq9 = np.zeros((ANGLES.size, 6))
+    eq9[:, 0], eq9[:, 2] = G * np.sin(r), G * (1 - np.cos(r))
+    eq10 = np.zeros((ANGLES.size, 6))
+    eq10[:, 1], eq10[:, 2] = G * np.sin(r), G * (1 - np.cos(r))
+    np.testing.assert_allclose(gravity_load(G, roll=ANGLES, sequence=sequence), eq9,
+                               rtol=1e-14, atol=1e-14)
+    np.testing.assert_allclose(gravity_load(G, pitch=ANGLES, sequence=sequence), eq10,
+                               rtol=1e-14, atol=1e-14)
+    np.testing.assert_allclose(roll_load(G, ANGLES), eq9, atol=1e-14)
+    np.testing.assert_allclose(pitch_load(G, ANGLES), eq10, atol=1e-14)
+
+
+def test_combined_direction_is_the_rotated_weight():
+    # independent construction: rotate the ship by roll about y, then pitch about the
+    # rolled x (intrinsic), and express the world weight (0, 0, -1) in ship axes
+    rho, phi = np.meshgrid([-30.0, 7.0, 22.5], [-10.0, 4.0, 7.5])
+    rho, phi = rho.ravel(), phi.ravel()
+    g = gravity_direction(rho, phi, sequence="roll-pitch")
+    for k in range(rho.size):
+        R = Rotation.from_euler("YX", [rho[k], -phi[k]], degrees=True).as_matrix()
+        np.testing.assert_allclose(g[k], R.T @ [0, 0, -1.0], atol=1e-15)
+        R2 = Rotation.from_euler("XY", [-phi[k], rho[k]], degrees=True).as_matrix()
+        np.testing.assert_allclose(gravity_direction(rho[k], phi[k], sequence="pitch-roll")[0],
+                                   R2.T @ [0, 0, -1.0], atol=1e-15)
+    np.testing.assert_allclose(np.linalg.norm(g, axis=-1), 1.0, atol=1e-15)
+    # exact minus superposition of Eq. (9)+(10) in F_z: -G (1 - cos rho)(1 - cos phi)
+    G = 3.0
+    d = gravity_load(G, rho, phi) - swing_load(G, rho, phi, load="superposition")
+    r, p = np.deg2rad(rho), np.deg2rad(phi)
+    np.testing.assert_allclose(d[:, 2], -G * (1 - np.cos(r)) * (1 - np.cos(p)), atol=1e-14)
+
+
+@pytest.mark.parametrize("bad", [90.0, -90.0, 120.0, np.nan, [10.0, 95.0]])
+def test_angles_outside_open_interval_raise(bad):
+    with pytest.raises(ValueError, match="roll"):
+        roll_load(1.0, bad)
+    with pytest.raises(ValueError, match="pitch"):
+        gravity_load(1.0, 0.0, bad)
+
+
+@pytest.mark.parametrize("G", [0.0, -1.0, np.inf])
+def test_nonpositive_weight_raises(G):
+    with pytest.raises(ValueError, match="weight"):
+        gravity_load(G, 10.0)
+
+
+def test_swing_curve_fast_path_agrees_with_static_equilibrium():
+    sys_ = standard_system(0.667)
+    roll = np.linspace(0.0, 60.0, 13)
+    curve = swing_equilibria(sys_, 10.0, roll=roll, with_modes=False)
+    assert curve.all_converged and curve.frequencies is None
+    for k in (0, 3, 12):
+        one = static_equilibrium(sys_, gravity_load(10.0, roll[k])[0])
+        np.testing.assert_allclose(curve.q[k], one.q, rtol=1e-10, atol=1e-12)
+    assert np.max(curve.residual_norm) < 1e-10
+    ds = curve.to_xarray()
+    assert ds["deflection"].attrs["units"] == "m" and ds["roll"].attrs["units"] == "deg"
+    assert "<table>" in curve._repr_html_()
+    assert curve.plot().get_xlabel() == "roll angle [deg]"
+
+
+def test_combined_swing_on_bistable_raft_uses_the_search():
+    curve = swing_equilibria(standard_system(0.6), 0.01, roll=[0.0, 5.0], pitch=[0.0, 3.0],
+                             with_modes=False)
+    assert curve.all_converged and np.all(curve.stable)
+
+
+def test_operating_point_shift_els_constant_qzs_stiffens():
+    roll = np.array([0.0, 10.0, 22.5])
+    els = swing_equilibria(standard_system(1.0), 1.0, roll=roll)
+    # a linear system has the same frequencies at every operating point
+    np.testing.assert_allclose(els.frequencies, np.tile(els.rest_frequencies, (3, 1)),
+                               rtol=1e-12)
+    qzs_sys = standard_system(2 / 3)
+    qzs = swing_equilibria(qzs_sys, 1.0, roll=roll)
+    # second method: eigenvalues of a central-difference stiffness of the plain-NumPy
+    # reference restoring force at the inclined equilibrium
+    for k in range(3):
+        h = 1e-6
+        K = np.empty((6, 6))
+        for j in range(6):
+            e = np.zeros(6)
+            e[j] = h
+            K[:, j] = (qzs_sys.restoring_force(qzs.q[k] + e, method="reference")
+                       - qzs_sys.restoring_force(qzs.q[k] - e, method="reference")) / (2 * h)
+        lam = np.linalg.eigvalsh(0.5 * (K + K.T))
+        f = qzs.frequencies[k]
+        np.testing.assert_allclose(lam, np.sign(f) * f**2, rtol=1e-7, atol=1e-9)
+    # QZS: zero vertical stiffness at rest, rising with heel (the isolation degrades)
+    assert abs(qzs.rest_frequencies[0]) < 1e-6
+    assert qzs.frequencies[1, 0] > 0.1 and qzs.frequencies[2, 0] > qzs.frequencies[0, 0]
+
+
+def test_swing_curve_reports_stroke_exceedance():
+    curve = swing_equilibria(standard_system(2 / 3), 10.0, roll=[5.0, 60.0], stroke=(10.0, 10.0, 0.8),
+                             with_modes=False)
+    assert list(curve.converged) == [True, False]
+    assert curve.status[1] == "beyond_stroke" and "1 of 2" in curve.message
+
+
+def test_bad_inputs_of_swing_equilibria():
+    with pytest.raises(ValueError, match="system"):
+        swing_equilibria(None, 1.0, roll=[1.0])
+    with pytest.raises(ValueError, match="load"):
+        swing_equilibria(standard_system(), 1.0, roll=[1.0], load="paper")
+    with pytest.raises(ValueError, match="sequence"):
+        gravity_direction(1.0, 1.0, sequence="yaw")
+    with pytest.raises(ValueError, match="angle_unit"):
+        roll_load(1.0, 1.0, angle_unit="grad")
+
+
+def test_modes_at_equilibrium_via_top_level_api():
+    sol = hslds.static_equilibrium(standard_system(0.8), gravity_load(1.0, 15.0)[0])
+    m = hslds.modes(standard_system(0.8), sol.q)
+    assert np.all(m.frequencies > 0) and np.allclose(m.q0, sol.q)
