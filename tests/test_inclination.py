@@ -144,3 +144,26 @@ def test_unbalanced_default_preload_is_reported():
     ok = inclination_check(sys_, {"deflection": 10.0}, rules="LR", rated_load=1.0,
                            preload=np.full(8, 1 / 8))
     assert not any("preload" in n for n in ok.notes)
+
+
+def test_config_limits_are_accepted_and_carry_the_rated_load():
+    # the limits of a config file feed the check directly; its rated loads give the weight
+    # and the preload, so the result equals the explicit call
+    import numpy as np
+
+    import hslds
+
+    cfg = hslds.load_config(str(__import__("pathlib").Path(__file__).parents[1] / "examples" / "diesel_genset_20t.toml"))
+    implicit = hslds.inclination_check(cfg.system, cfg.limits)
+    explicit = hslds.inclination_check(
+        cfg.system,
+        {"deflection": cfg.limits.allowed_deflection, "force": cfg.limits.allowed_force},
+        rated_load=float(np.sum(cfg.limits.rated_load)),
+        preload=cfg.limits.rated_load,
+    )
+    assert implicit.passed == explicit.passed
+    a = implicit.to_xarray()
+    b = explicit.to_xarray()
+    for name in a.data_vars:
+        if np.issubdtype(a[name].dtype, np.floating):
+            np.testing.assert_allclose(a[name].values, b[name].values, rtol=1e-12)

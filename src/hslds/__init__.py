@@ -24,6 +24,7 @@ from .model import (
     ThreeSpringLaw,
     hslds_coefficients,
     hslds_law,
+    orientation_from_euler,
 )
 
 __version__ = "0.1.0"
@@ -51,6 +52,6 @@ def __dir__():
 __all__ = [
     "RigidBody", "Isolator", "System", "Excitation", "PaperUnits",
     "ForceLaw", "PolynomialLaw", "LinearLaw", "CubicLaw", "SnubberLaw", "ThreeSpringLaw",
-    "hslds_coefficients", "hslds_law", "modes", "linear_transmissibility", "__version__",
+    "hslds_coefficients", "hslds_law", "orientation_from_euler", "modes", "linear_transmissibility", "__version__",
     *_LAZY,
 ]

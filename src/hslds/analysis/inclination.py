@@ -208,6 +208,10 @@ def _as_limits(limits) -> IsolatorLimits:
                          "force=...) or a dict with those keys")
     if isinstance(limits, IsolatorLimits):
         return limits
+    if hasattr(limits, "allowed_deflection") and hasattr(limits, "allowed_force"):
+        # the limits of a configuration file (hslds.model.config.IsolatorLimits)
+        return IsolatorLimits(deflection=np.asarray(limits.allowed_deflection, dtype=float),
+                              force=np.asarray(limits.allowed_force, dtype=float))
     if isinstance(limits, dict):
         extra = set(limits) - {"deflection", "force"}
         if extra:
@@ -471,6 +475,13 @@ def inclination_check(system: System, limits, rules="LR", rated_load=None, *, pr
     if not isinstance(system, System):
         raise ValueError(f"parameter 'system' = {system!r}: must be a hslds.System")
     lim = _as_limits(limits)
+    config_rated = getattr(limits, "rated_load", None)
+    if config_rated is not None:
+        # a configuration's limits carry each isolator's rated load (along its own z)
+        if rated_load is None:
+            rated_load = float(np.sum(config_rated))
+        if preload is None:
+            preload = np.asarray(config_rated, dtype=float)
     if rated_load is None:
         raise ValueError("parameter 'rated_load' is missing: give the weight carried at rated "
                          "load [N] (the paper's G)")

@@ -455,11 +455,12 @@ def fig04(angles=None, G=10.0, l_hats=(0.667, 0.8, 0.9, 1.0), H_z=1.0, D_r=0.5,
             ax.text(0.98, 0.97, note, transform=ax.transAxes, ha="right", va="top", fontsize=7)
             if a < ang[-1]:
                 ax.plot([a], [tgt], "ko", ms=4)
-            ax.set_ylim(0, 150)
+            ax.set_ylim(0, 210)
             ax.set_title(f"({'ef'[k]}) {motion}: z(l) / z(ELS)")
             ax.set_xlabel(f"{'rolling' if motion == 'roll' else 'pitching'} angle {sym} [deg]")
             ax.set_ylabel("ratio to ELS [%]")
-            ax.legend(fontsize=6, ncol=2, loc="upper right", bbox_to_anchor=(1.0, 0.90))
+            # beyond 30 deg every ratio is below ~110 %: the legend sits above the curves
+            ax.legend(fontsize=6, ncol=2, loc="upper right", bbox_to_anchor=(1.0, 0.92))
         fig.suptitle(f"Fig. 4: z response for several compression factors, G = {G:g}",
                      fontsize=10)
     return FigureResult(

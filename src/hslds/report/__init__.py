@@ -1,0 +1,11 @@
+"""The reproduction report: one self-contained HTML page from the FigureResults of a run.
+
+:func:`build_report` writes ``report.html`` (figures embedded as base64 PNG, inline CSS,
+no external assets); :func:`run_metadata` collects the run's provenance (versions, machine,
+date) that the report prints beside the per-figure timings.
+"""
+
+from .html import build_report, verdict_counts
+from .metadata import run_metadata
+
+__all__ = ["build_report", "run_metadata", "verdict_counts"]

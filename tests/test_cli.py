@@ -1,0 +1,570 @@
+"""The ``hslds`` command line: every command, every class of user error, Ctrl-C.
+
+``reproduce`` runs on small fake figures built here (the registry ``FIGURES`` is
+monkeypatched; worker processes are forked, so they see the fakes); the real Figs. 2-13
+are the job of ``make reproduce``. The analysis commands run the real library on tiny
+configurations whose answers are known in closed form.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import numpy as np
+import pytest
+import xarray as xr
+from click.testing import CliRunner
+
+import hslds
+import hslds.paper.figures as figures_pkg
+from hslds.cli import FIGURE_NUMBERS, main
+from hslds.paper.figures import Claim, FigureResult
+from hslds.plotting import new_axes, style_context
+
+SUFFIXES = ("png", "svg", "csv", "nc", "json")
+
+
+def _netcdf_engine_fallback(monkeypatch):
+    """FigureResult.save writes NetCDF with engine="h5netcdf", which needs h5py.
+
+    Where h5py is missing (it is not among the declared dependencies) the test routes
+    those writes to xarray's scipy engine, so these tests check the CLI, not that gap.
+    """
+    try:
+        import h5py  # noqa: F401
+    except ImportError:
+        original = xr.Dataset.to_netcdf
+
+        def to_netcdf(self, path=None, *args, engine=None, **kwargs):
+            return original(self, path, *args,
+                            engine="scipy" if engine == "h5netcdf" else engine, **kwargs)
+
+        monkeypatch.setattr(xr.Dataset, "to_netcdf", to_netcdf)
+
+
+@pytest.fixture(autouse=True)
+def _netcdf(monkeypatch):
+    _netcdf_engine_fallback(monkeypatch)
+
+
+# ------------------------------------------------------------------------ fake figures
+CALLS = []
+
+
+def fake_figure(number, *, sleep=0.0, raise_on_call=None, error=None):
+    """A figure function: a line plot, a one-variable dataset and two claims."""
+
+    def figure_function():
+        CALLS.append(number)
+        if raise_on_call is not None and len(CALLS) == raise_on_call:
+            raise KeyboardInterrupt
+        time.sleep(sleep)
+        if error is not None:
+            raise error
+        x = np.linspace(0.05, 3.0, 40)
+        with style_context():
+            fig, ax = new_axes()
+            ax.plot(x, 10 * np.log10(x) * number)
+            ax.set_xlabel(r"$\Omega$")
+        data = xr.Dataset({"T": ("omega", 10 * np.log10(x) * number, {"units": "dB"})},
+                          coords={"omega": x})
+        claims = [Claim(f"fig{number:02d}.a", f"statement a{number}", paper=f"{number}.0 %",
+                        ours=f"{number}.25 %", verdict="reproduced", difference="+0.25",
+                        protocol="rest"),
+                  Claim(f"fig{number:02d}.b", f"statement b{number}", paper="12 %",
+                        ours=f"{number + 10} %", verdict="differs", explanation="PHYSICS.md",
+                        difference=f"{number - 2:+d}")]
+        return FigureResult(number, f"Fake figure {number}", f"Caption {number}", fig, data,
+                            claims, {"worker_pid": os.getpid()})
+
+    return figure_function
+
+
+@pytest.fixture
+def fakes(monkeypatch):
+    """Replace the registry by fakes: ``fakes({2: dict(...), ...})``."""
+    CALLS.clear()
+
+    def install(spec):
+        registry = {n: fake_figure(n, **kw) for n, kw in spec.items()}
+        monkeypatch.setattr(figures_pkg, "FIGURES", registry)
+        return registry
+
+    return install
+
+
+def run(args, **kw):
+    return CliRunner().invoke(main, [str(a) for a in args], **kw)
+
+
+def one_error_line(result, code=2):
+    """The command failed with ``code`` and exactly one non-empty line on stderr."""
+    assert result.exit_code == code, (result.exit_code, result.output, result.exception)
+    lines = [ln for ln in result.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, result.stderr
+    return lines[0]
+
+
+def assert_figure_files_intact(out, number):
+    import matplotlib.image as mpimg
+
+    stem = out / f"fig{number:02d}"
+    for suffix in SUFFIXES:
+        assert stem.with_suffix("." + suffix).stat().st_size > 0
+    assert mpimg.imread(stem.with_suffix(".png")).shape[0] > 100
+    meta = json.loads(stem.with_suffix(".json").read_text())
+    assert meta["number"] == number and len(meta["claims"]) == 2
+    with xr.open_dataset(stem.with_suffix(".nc")) as ds:
+        assert ds.attrs["figure"] == number
+        np.testing.assert_allclose(ds["T"].values[-1], 10 * np.log10(3.0) * number)
+    assert stem.with_suffix(".csv").read_text().splitlines()[0] == "omega,T"
+
+
+# --------------------------------------------------------------------------- surface
+def test_help_lists_every_command_and_python_m_works():
+    res = run(["--help"])
+    assert res.exit_code == 0
+    for command in ("reproduce", "modes", "statics", "check", "transmissibility"):
+        assert command in res.stdout
+    for command in ("reproduce", "modes", "statics", "check", "transmissibility"):
+        sub = run([command, "--help"])
+        assert sub.exit_code == 0 and "Usage: hslds " + command in sub.stdout
+    proc = subprocess.run([sys.executable, "-m", "hslds", "--version"], capture_output=True,
+                          text=True, timeout=60, check=False)
+    assert proc.returncode == 0 and proc.stdout.strip() == f"hslds, version {hslds.__version__}"
+
+
+# ------------------------------------------------------------------------- reproduce
+def test_reproduce_serial_writes_every_file_and_the_report(fakes, tmp_path):
+    fakes({2: {}, 3: {}, 4: {}})
+    out = tmp_path / "out"
+    res = run(["reproduce", "--out", out, "--jobs", 1, "-f", "2-4"])
+    assert res.exit_code == 0, res.output
+    for n in (2, 3, 4):
+        assert_figure_files_intact(out, n)
+        assert f"fig{n:02d}" in res.stdout
+    report = (out / "report.html").read_text()
+    for n in (2, 3, 4):  # the numbers of this run's results, not copies
+        assert f"{n}.25 %" in report and f"{n + 10} %" in report and f"Caption {n}" in report
+    summary = json.loads((out / "run.json").read_text())
+    assert summary["verdicts"] == {"reproduced": 3, "differs": 3, "not reproduced": 0}
+    assert sorted(summary["timings"]) == ["2", "3", "4"] and summary["jobs"] == 1
+    assert [c["ours"] for c in summary["claims"]][:2] == ["2.25 %", "12 %"]
+    # not a terminal: no progress bar (tqdm draws with carriage returns)
+    assert "\r" not in res.output and "fig/s" not in res.output
+    assert sorted(p.name for p in out.glob("*.part")) == []
+
+
+def test_reproduce_parallel_uses_worker_processes(fakes, tmp_path):
+    fakes({n: {"sleep": 0.3} for n in (2, 3, 4, 5)})
+    out = tmp_path / "out"
+    res = run(["reproduce", "-o", out, "-j", 2, "-f", "2-5"])
+    assert res.exit_code == 0, res.output
+    for n in (2, 3, 4, 5):
+        assert_figure_files_intact(out, n)
+    workers = {t["worker"] for t in json.loads((out / "run.json").read_text())["timings"].values()}
+    assert len(workers) == 2 and os.getpid() not in workers
+
+
+def test_reproduce_figure_selection_and_quiet(fakes, tmp_path):
+    fakes({n: {} for n in FIGURE_NUMBERS})
+    out = tmp_path / "out"
+    res = run(["reproduce", "--figure", "3,5", "-f", "7", "--out", out, "-j", 1, "--quiet"])
+    assert res.exit_code == 0 and res.stdout == ""
+    assert sorted(p.name for p in out.glob("*.png")) == ["fig03.png", "fig05.png", "fig07.png"]
+    assert sorted(CALLS) == [3, 5, 7]
+    # default: every figure 2-13
+    CALLS.clear()
+    res = run(["reproduce", "--out", out, "-j", 1])
+    assert res.exit_code == 0 and sorted(CALLS) == list(FIGURE_NUMBERS)
+    assert len(list(out.glob("fig*.png"))) == 12
+
+
+def test_a_failing_figure_does_not_stop_the_others(fakes, tmp_path):
+    fakes({2: {}, 3: {"error": RuntimeError("solver diverged")}, 4: {}})
+    out = tmp_path / "out"
+    res = run(["reproduce", "--out", out, "--jobs", 1, "-f", "2-4"])
+    assert res.exit_code == 1
+    assert_figure_files_intact(out, 2)
+    assert_figure_files_intact(out, 4)
+    assert not (out / "fig03.png").exists()
+    assert "RuntimeError: solver diverged" in (out / "fig03.error.txt").read_text()
+    assert "fig03  FAILED: RuntimeError: solver diverged" in res.stderr
+    report = (out / "report.html").read_text()
+    assert "solver diverged" in report and 'id="fig02"' in report and 'id="fig03"' not in report
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_keyboard_interrupt_keeps_finished_figures_and_exits_130(fakes, tmp_path, jobs):
+    out = tmp_path / "out"
+    if jobs == 1:  # the third figure computed raises, whichever it is
+        fakes({n: {"raise_on_call": 3} for n in (2, 3, 4, 5)})
+    else:  # forked workers do not share CALLS: Fig. 2 (scheduled last) raises after 1 s
+        fakes({2: {"sleep": 1.0, "error": KeyboardInterrupt()}, 3: {}, 4: {}, 5: {}})
+    res = run(["reproduce", "--out", out, "--jobs", jobs, "-f", "2-5"])
+    line = one_error_line(res, code=130)
+    finished = sorted(int(p.stem[3:]) for p in out.glob("fig*.json"))
+    assert len(finished) == (2 if jobs == 1 else 3)
+    for n in finished:
+        assert_figure_files_intact(out, n)
+        assert f"fig{n:02d}" in line
+    assert "interrupted" in line and "report.html not written" in line
+    assert not (out / "report.html").exists()
+    assert list(out.glob("*.part")) == []
+
+
+def test_ctrl_c_from_the_terminal_stops_workers_and_keeps_files(tmp_path):
+    """A real SIGINT to the process group, as a terminal sends it, during a parallel run."""
+    script = tmp_path / "run_fakes.py"
+    script.write_text(textwrap.dedent(f"""
+        import sys
+        sys.path.insert(0, {str(os.path.dirname(__file__))!r})
+        import pytest
+        import test_cli as t
+        import hslds.paper.figures as F
+        mp = pytest.MonkeyPatch()
+        t._netcdf_engine_fallback(mp)
+        F.FIGURES = {{4: t.fake_figure(4), 5: t.fake_figure(5),
+                      2: t.fake_figure(2, sleep=60), 3: t.fake_figure(3, sleep=60)}}
+        from hslds.cli import main
+        main(["reproduce", "--out", sys.argv[1], "--jobs", "2", "-f", "2-5"],
+             prog_name="hslds")
+    """))
+    out = tmp_path / "out"
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    proc = subprocess.Popen([sys.executable, str(script), str(out)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True, env=env)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and proc.poll() is None:
+            if (out / "fig04.json").exists() and (out / "fig05.json").exists():
+                break
+            time.sleep(0.1)
+        time.sleep(0.5)  # figs 2 and 3 are now sleeping inside the workers
+        os.killpg(proc.pid, signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, stderr
+    assert "interrupted" in stderr and "fig04, fig05" in stderr
+    for n in (4, 5):
+        assert_figure_files_intact(out, n)
+    assert not (out / "fig02.png").exists() and not (out / "report.html").exists()
+    time.sleep(0.5)
+    with pytest.raises(ProcessLookupError):  # no worker left running in the group
+        os.killpg(proc.pid, 0)
+
+
+@pytest.mark.parametrize("value", ["14", "1", "0", "x", "5-3", "2,99"])
+def test_bad_figure_number(value, tmp_path):
+    line = one_error_line(run(["reproduce", "--figure", value, "--out", tmp_path]))
+    assert line.startswith("hslds reproduce: error:")
+    assert "'--figure'" in line and "2-13" in line
+    bad = value.split(",")[-1]
+    assert repr(bad) in line or f" {bad} " in line
+
+
+@pytest.mark.parametrize("value", ["0", "-2", "two"])
+def test_bad_jobs(value, tmp_path):
+    line = one_error_line(run(["reproduce", "--jobs", value, "--out", tmp_path]))
+    assert "'--jobs'" in line and value in line
+
+
+def test_unavailable_figure_is_a_clear_failure(fakes, tmp_path):
+    fakes({2: {}})
+    line = one_error_line(run(["reproduce", "-f", "6", "--out", tmp_path]), code=1)
+    assert "'--figure' = 6" in line and "available: 2" in line
+    # all figures requested, some missing: the others are made, the run says which failed
+    res = run(["reproduce", "--out", tmp_path, "-j", 1])
+    assert res.exit_code == 1 and (tmp_path / "fig02.png").exists()
+    assert "fig13  not available" in res.stderr
+    assert "11 figure(s) failed" in res.stderr.splitlines()[-1]
+    assert "Fig. 13: <span class=error>not available" in (tmp_path / "report.html").read_text()
+
+
+def test_progress_bar_only_on_a_terminal(monkeypatch):
+    from hslds import cli
+
+    assert cli._show_progress(quiet=False) is False  # pytest captures: not a terminal
+    monkeypatch.setattr(sys.stdout, "isatty", lambda: True, raising=False)
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    assert cli._show_progress(quiet=False) is True
+    assert cli._show_progress(quiet=True) is False
+
+
+# -------------------------------------------------------------- a user's own system
+PAPER_ELS = """
+units = "paper"
+[layout]
+type = "paper-raft"
+l_hat = 1.0
+[excitation]
+type = "paper-vertical"
+[limits]
+rated_load = 0.125
+allowed_deflection = [0.2, 0.2, 0.2]
+allowed_force = [0.1, 0.1, 0.25]
+[analysis.frequency]
+start = 0.5
+stop = 2.0
+num = 4
+"""
+
+# four linear isolators under a 1 t box: vertical mode sqrt(4 k_z / m) = 40 rad/s
+SI_BOX = """
+units = "SI"
+[body]
+mass = 1000.0
+moments = [100.0, 200.0, 250.0]
+[isolator_models.m]
+law.x = { type = "linear", k = 1.0e5 }
+law.y = { type = "linear", k = 1.0e5 }
+law.z = { type = "linear", k = 4.0e5 }
+""" + "".join(f"""
+[[isolators]]
+model = "m"
+position = [{x}, {y}, -0.2]
+""" for x, y in ((1.0, 0.5), (1.0, -0.5), (-1.0, 0.5), (-1.0, -0.5)))
+
+
+@pytest.fixture
+def configs(tmp_path):
+    paths = {}
+    for name, text in (("els", PAPER_ELS), ("box", SI_BOX)):
+        paths[name] = tmp_path / f"{name}.toml"
+        paths[name].write_text(text)
+    return paths
+
+
+def test_modes_table_csv_json_and_out_file(configs, tmp_path):
+    import csv
+
+    # paper units: the ELS vertical mode is at Omega = 1 (PHYSICS.md section 1)
+    res = run(["modes", configs["els"]])
+    assert res.exit_code == 0 and "Omega" in res.stdout
+    rows = list(csv.DictReader(run(["modes", configs["els"], "-F", "csv"]).stdout.splitlines()))
+    z = [r for r in rows if r["dominant"] == "z"]
+    assert len(rows) == 6 and len(z) == 1 and float(z[0]["Omega"]) == pytest.approx(1, abs=1e-12)
+    assert float(z[0]["energy_z [%]"]) == pytest.approx(100.0)
+    # SI: omega = sqrt(4 k_z / m) = 40 rad/s, f = 40 / 2 pi Hz
+    out = tmp_path / "modes.json"
+    res = run(["modes", configs["box"], "--out", out])  # format from the suffix
+    assert res.exit_code == 0 and res.stdout == ""
+    doc = json.loads(out.read_text())
+    z = [r for r in doc["rows"] if r["dominant"] == "z"][0]
+    assert z["omega [rad/s]"] == pytest.approx(40.0, rel=1e-12)
+    assert z["f [Hz]"] == pytest.approx(40.0 / (2 * np.pi), rel=1e-12)
+    assert doc["units"] == "SI" and len(doc["rows"]) == 6
+
+
+@pytest.mark.parametrize("command", ["modes", "statics", "check", "transmissibility"])
+def test_missing_config_file(command, tmp_path):
+    missing = tmp_path / "nope.toml"
+    line = one_error_line(run([command, missing]))
+    assert "nope.toml" in line and "does not exist" in line and "'CONFIG'" in line
+
+
+@pytest.mark.parametrize("command", ["modes", "statics", "check", "transmissibility"])
+@pytest.mark.parametrize("edit, expect", [
+    (("l_hat = 1.0", "l_hat = 1.5"), ("layout.l_hat", "1.5", "(0, 1]")),
+    (("l_hat = 1.0", "l_hat = 1.0\nH_zz = 1.0"), ("layout.H_zz", "not allowed", "'H_z'")),
+    (("[limits]", "[limits\n"), ("not valid TOML",)),
+])
+def test_bad_config_field_is_one_line_naming_it(command, edit, expect, configs):
+    path = configs["els"]
+    path.write_text(PAPER_ELS.replace(*edit))
+    line = one_error_line(run([command, path]))
+    assert line.startswith(f"hslds {command}: error: ") and str(path) in line
+    for word in expect:
+        assert word in line
+
+
+def test_bad_output_format_and_missing_argument(configs):
+    line = one_error_line(run(["modes", configs["els"], "--format", "xml"]))
+    assert "'--format'" in line and "'xml'" in line and "'table', 'csv', 'json'" in line
+    line = one_error_line(run(["modes"]))
+    assert "Missing argument 'CONFIG'" in line
+    line = one_error_line(run(["statics", configs["els"], "--load", "1,2,3"]))
+    assert "'--load'" in line and "'1,2,3'" in line and "6 numbers" in line
+
+
+def test_library_value_error_becomes_one_line(configs, monkeypatch):
+    # whatever the analysis rejects reaches the user as its one-line message, exit 2
+    def rejecting(*args, **kwargs):
+        raise ValueError("parameter 'load' = [1e9]: exceeds what the isolators carry")
+
+    for name, command in (("static_equilibrium", ["statics", "--load", "0,0,1e9,0,0,0"]),
+                          ("inclination_check", ["check"]),
+                          ("transmissibility", ["transmissibility"])):
+        monkeypatch.setitem(vars(hslds), name, rejecting)  # bypasses the lazy import
+        line = one_error_line(run([command[0], configs["els"], *command[1:]]))
+        assert "parameter 'load' = [1e9]: exceeds what the isolators carry" in line
+
+
+def test_statics_matches_the_els_closed_form(configs):
+    # PHYSICS.md section 2, full-model ELS statics: z = F_z, x = F_x (1 + a_z^2 / a_x^2),
+    # beta = a_z F_x / a_x^2, with a_x = 1, a_z = H_z h_c = 0.07 (Table 1)
+    pytest.importorskip("hslds.solvers.statics", reason="statics solver not installed")
+    Fx, Fz, a_z = 0.01, 0.02, 0.07
+    res = run(["statics", configs["els"], "--load", f"{Fx},0,{Fz},0,0,0", "-F", "json"])
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)
+    q = {r["quantity"]: r["value"] for r in doc["rows"]}
+    assert doc["converged"] is True and doc["stability"] == "stable"
+    assert q["q.z"] == pytest.approx(Fz, rel=1e-9)
+    assert q["q.x"] == pytest.approx(Fx * (1 + a_z**2), rel=1e-9)
+    assert q["q.beta"] == pytest.approx(a_z * Fx, rel=1e-9)
+    # every isolator's z force (law only, 1/8 of the ELS stiffness) balances F_z in sum
+    fz = [v for k, v in q.items() if k.endswith(".force_z")]
+    assert len(fz) == 8 and sum(fz) == pytest.approx(Fz, rel=1e-9)
+    table = run(["statics", configs["els"], "--load", f"{Fx},0,{Fz},0,0,0"]).stdout
+    assert "status: converged" in table and "u_z [l_c]" in table
+    line = one_error_line(run(["statics", configs["els"]]))
+    assert "'--load' is missing" in line
+
+
+def test_statics_under_roll_is_eq9_load_on_the_els(configs):
+    # paper Eq. (9): F_x = G sin(rho), F_z = G (1 - cos rho); G = 8 x rated_load 0.125 = 1;
+    # then the ELS closed form of PHYSICS.md section 2 (a_x = 1, a_z = 0.07)
+    pytest.importorskip("hslds.analysis.swing", reason="swing loads not installed")
+    rho = np.deg2rad(10.0)
+    Fx, Fz = np.sin(rho), 1 - np.cos(rho)
+    res = run(["statics", configs["els"], "--roll", "10", "-F", "json"])
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)
+    q = {r["quantity"]: r["value"] for r in doc["rows"]}
+    assert doc["weight"] == pytest.approx(1.0) and doc["roll_deg"] == 10.0
+    np.testing.assert_allclose(doc["load"], [Fx, 0, Fz, 0, 0, 0], rtol=1e-12, atol=1e-15)
+    assert q["q.z"] == pytest.approx(Fz, rel=1e-9)
+    assert q["q.x"] == pytest.approx(Fx * (1 + 0.07**2), rel=1e-9)
+    # at 30 deg the x deflection 0.5 exceeds the config's allowed stroke 0.2: flagged, exit 1
+    res = run(["statics", configs["els"], "--roll", "30"])
+    assert res.exit_code == 1 and "status: beyond_stroke" in res.stdout
+    assert "no equilibrium within the stroke" in res.stderr
+    line = one_error_line(run(["statics", configs["els"], "--roll", "95"]))
+    assert "'roll'" in line and "95" in line and "(-90, 90)" in line
+    line = one_error_line(run(["statics", configs["els"], "--roll", "5", "--weight", "-1"]))
+    assert "'--weight' = -1.0" in line and "> 0" in line
+
+
+def test_transmissibility_of_the_els_equals_the_linear_frequency_response(configs, tmp_path):
+    # ELS (l_hat = 1) under Eq. (14): the time-domain T_z must equal the exact linear
+    # transmissibility (issue 4 linear limit); the CLI prints 0.01 dB, so 0.011 dB allowed
+    pytest.importorskip("hslds.analysis.transmissibility", reason="dynamics not installed")
+    from hslds.paper import standard_system, vertical_excitation
+
+    out = tmp_path / "T.csv"
+    res = run(["transmissibility", configs["els"], "--out", out])
+    assert res.exit_code == 0, res.output
+    import csv
+
+    rows = list(csv.DictReader(out.read_text().splitlines()))
+    omega = np.array([float(r["Omega"]) for r in rows])
+    np.testing.assert_allclose(omega, np.linspace(0.5, 2.0, 4))
+    ref = hslds.linear_transmissibility(standard_system(l_hat=1.0), vertical_excitation(), omega)
+    np.testing.assert_allclose([float(r["T_z [dB]"]) for r in rows], ref.db[:, 2], atol=0.011)
+    assert all(r["status"] == "converged" and r["period"] == "1" for r in rows)
+    # no x, y force in Eq. (14): no reference, so no T_x, T_y (NaN in CSV, null in JSON)
+    assert {r["T_x [dB]"] for r in rows} == {"nan"}
+    doc = json.loads(run(["transmissibility", configs["els"], "-F", "json"]).stdout)
+    assert doc["protocol"] == "rest" and doc["failed_points"] == 0
+    assert [r["T_y [dB]"] for r in doc["rows"]] == [None] * 4
+
+
+# ------------------------------------------------------------------ the docs' examples
+DOCS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "docs")
+
+
+def _doc_blocks(name, language):
+    import re
+
+    text = open(os.path.join(DOCS, name), encoding="utf-8").read()
+    return re.findall(rf"```{language}\n(.*?)```", text, flags=re.S)
+
+
+def _console_examples():
+    examples = []
+    for page in ("index.md", "cli.md", "reproduce.md"):
+        for block in _doc_blocks(page, "console"):
+            lines = block.splitlines()
+            for k, ln in enumerate(lines):
+                if ln.startswith("$ hslds"):
+                    shown = lines[k + 1] if k + 1 < len(lines) else ""
+                    examples.append((page, ln[2:].split("#")[0].strip(),
+                                     shown if ": error: " in shown else None))
+    return examples
+
+
+def test_docs_console_examples_run(fakes, tmp_path, monkeypatch):
+    """Every `$ hslds ...` line of the docs runs (reproduce on fake figures); a shown error
+    line is exactly what the command prints."""
+    import shlex
+    import shutil
+
+    fakes({n: {} for n in FIGURE_NUMBERS})
+    repo = os.path.dirname(DOCS)
+    shutil.copytree(os.path.join(repo, "examples"), tmp_path / "examples")
+    monkeypatch.chdir(tmp_path)
+    examples = _console_examples()
+    assert len(examples) >= 10
+    # pages repeat some commands: run each distinct one once
+    examples = list({(cmd, err): (page, cmd, err) for page, cmd, err in examples}.values())
+    for page, command, shown_error in examples:
+        args = shlex.split(command)[1:]
+        res = run(args)
+        if shown_error:
+            assert res.exit_code == 2 and res.stderr.strip() == shown_error, (page, command)
+        elif args[:1] == ["check"]:
+            # a failing check is an answer (exit 1), still printed or written
+            wrote = "--out" in args and os.path.getsize(args[args.index("--out") + 1]) > 0
+            assert res.exit_code in (0, 1) and (res.stdout or wrote), (page, command)
+        else:
+            assert res.exit_code == 0, (page, command, res.output)
+
+
+def test_docs_python_example_runs(capsys):
+    blocks = _doc_blocks("index.md", "python")
+    assert len(blocks) == 1 and len(blocks[0].strip().splitlines()) == 6
+    pytest.importorskip("hslds.analysis.transmissibility", reason="dynamics not installed")
+    exec(compile(blocks[0], "docs/index.md", "exec"), {})
+    printed = capsys.readouterr().out
+    assert "dominant" in printed and "(60, 3)" in printed
+
+
+def test_check_margins_match_the_els_closed_form(configs):
+    # ELS raft, G = 8 x 0.125 = 1. Heel rho: every isolator's local x deflection is
+    # u_x = x - a_z beta = F_x = sin(rho) (PHYSICS.md section 2 closed form); trim phi:
+    # u_y = F_y = sin(phi); z = F_z = 1 - cos(phi) lifts the raft, alpha = -2 a_z F_y / S
+    # (S = a_y1^2 + a_y2^2) tilts it, so the most compressed isolator (|y| = a_y1) carries
+    # 0.125 - (F_z - |alpha| a_y1) / 8 of the allowed 0.25.
+    pytest.importorskip("hslds.analysis.inclination", reason="inclination check not installed")
+    import csv
+
+    res = run(["check", configs["els"], "-F", "csv"])
+    assert res.exit_code == 1  # 15 deg heel needs 0.259 > allowed 0.2: fails
+    assert "inclination check failed" in res.stderr
+    rows = {r["case"]: r for r in csv.DictReader(res.stdout.splitlines())}
+    heel = rows["static heel +15"]
+    assert float(heel["deflection utilisation [%]"]) == pytest.approx(
+        100 * np.sin(np.deg2rad(15)) / 0.2, abs=0.051)
+    assert heel["passed"] == "False" and heel["status"] == "beyond_stroke"
+    trim = rows["static trim +5"]
+    phi = np.deg2rad(5)
+    assert float(trim["deflection utilisation [%]"]) == pytest.approx(
+        100 * np.sin(phi) / 0.2, abs=0.051)
+    Fy, Fz, S = np.sin(phi), 1 - np.cos(phi), 2.4**2 + 1.2**2
+    alpha = 2 * 0.07 * Fy / S
+    assert float(trim["force utilisation [%]"]) == pytest.approx(
+        100 * (0.125 - (Fz - alpha * 2.4) / 8) / 0.25, abs=0.051)
+    assert trim["passed"] == "True" and len(rows) == 16
+    table = run(["check", configs["els"], "--rules", "DNV-emergency", "--isolators"]).stdout
+    assert "DNV Rules for Ships, Pt 4 Ch 1 Sec 3" in table and "min margin" in table
+    line = one_error_line(run(["check", configs["els"], "--rules", "ABS"]))
+    assert "'rules' = 'ABS'" in line and "'LR'" in line

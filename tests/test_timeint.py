@@ -1,0 +1,287 @@
+"""Compiled steady-state time integration (hslds.solvers.timeint).
+
+Independent references: the model's plain-NumPy restoring force, the exact linear steady
+state (``-Omega^2 M + i Omega C + K``), scipy's DOP853 at rtol 1e-10 on the same protocol,
+and the modal decay rates of proportional damping.
+"""
+
+import math
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+import hslds
+from hslds.model import Isolator, PolynomialLaw, RigidBody, SnubberLaw, System, ThreeSpringLaw
+from hslds.paper import eccentric_excitation, standard_system, vertical_excitation
+from hslds.solvers.timeint import (
+    RK4,
+    STATUS_NAMES,
+    DormandPrince,
+    ScipyReference,
+    SteadyStateInterrupted,
+    SteadyStateSettings,
+    slowest_decay_rate,
+    steady_state,
+)
+from hslds.solvers.timeint.lowering import evaluate, lower_rhs
+
+
+def _T(run):
+    """T [dB] of the final window of each point (NaN where no reference)."""
+    i = np.arange(run.omega.size)
+    rms = run.window_rms[i, np.maximum(run.n_windows - 1, 0)]
+    ref = run.excitation_rms
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(ref > 0, 20 * np.log10(rms / np.where(ref > 0, ref, 1)), np.nan)
+
+
+def _exact_linear_db(system, excitation, omega):
+    """Exact steady state of the linear system, written out here independently."""
+    K = system.tangent_stiffness(np.zeros(6), method="reference")
+    C = np.asarray(system.damping_matrix)
+    M = np.asarray(system.mass_matrix)
+    out = []
+    for w in omega:
+        A = excitation.amplitude_at(w)
+        Q = np.linalg.solve(-w * w * M + 1j * w * C + K, A)
+        # transmitted force of a linear system: the real isolator forces of Re and Im parts
+        Zr = system.transmitted_force(Q.real, (1j * w * Q).real, method="reference")
+        Zi = system.transmitted_force(Q.imag, (1j * w * Q).imag, method="reference")
+        out.append(20 * np.log10(np.abs(Zr + 1j * Zi) / np.abs(A[:3])))
+    return np.array(out)
+
+
+def _general_system():
+    """Rotated isolators, three law kinds, products of inertia: no paper symmetry."""
+    body = RigidBody.from_moments(3.0, 2.0, 1.5, 2.5, Ixy=0.2, Ixz=-0.1, Iyz=0.05)
+    c, s = math.cos(0.4), math.sin(0.4)
+    R = np.array([[c, 0, -s], [0, 1, 0], [s, 0, c]])
+    laws = (PolynomialLaw((2.0,)), SnubberLaw(1.5, 0.8, gap=0.05, k_snubber=20.0),
+            ThreeSpringLaw(k_v=3.0, l_hat=0.75, alpha=0.8, h=0.2))
+    pos = [(0.6, 0.4, -0.1), (-0.6, 0.4, -0.1), (-0.6, -0.4, -0.12), (0.6, -0.4, -0.08)]
+    isos = [Isolator(p, laws=laws, damping=(0.05, 0.04, 0.06), orientation=R if k % 2 else None)
+            for k, p in enumerate(pos)]
+    return System(body, isos)
+
+
+# ----------------------------------------------------------------- right-hand side
+@pytest.mark.parametrize("make", [
+    lambda: standard_system(2 / 3), lambda: standard_system(1.0),
+    lambda: standard_system(0.8, H_z=0.5, D_r=0.25), _general_system])
+@pytest.mark.parametrize("split", [True, False])
+def test_lowered_rhs_equals_the_model_reference_path(make, split):
+    # the compiled RHS (linear part extracted from the kernel + kernel on the nonlinear
+    # axes) must equal the plain-NumPy restoring force of Eq. (1) to rounding
+    system = make()
+    lo = lower_rhs(system, split=split)
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        q = rng.normal(scale=0.08, size=6)
+        v = rng.normal(scale=0.08, size=6)
+        ref = system.restoring_force(q, v, method="reference")
+        assert np.allclose(evaluate(lo, q, v), ref, rtol=1e-12, atol=1e-14)
+    if split and system.n_isolators == 8:
+        # 8 nonlinear vertical axes packed 3 per slot; none for the linear ELS
+        assert lo.n_kernel_axes == (0 if system.is_linear else 9)
+
+
+# ----------------------------------------------------------------- decay rate
+def test_decay_rate_of_proportional_damping_is_modal():
+    # ELS: C = xi K exactly (PHYSICS.md §1), so each mode decays at xi omega_j^2 / 2
+    system = standard_system(1.0)
+    m = hslds.modes(system)
+    expected = np.min(0.06 * m.frequencies**2 / 2)
+    d = slowest_decay_rate(system)
+    assert d.rate == pytest.approx(expected, rel=1e-9)
+    assert d.eigenvalues.shape == (12,)
+
+
+def test_decay_rate_with_zero_tangent_stiffness_uses_modal_damping():
+    # exact QZS l = 2/3: z and the rocking about the isolator plane have zero stiffness at
+    # rest (lambda = 0); their rate is the modal damping rate phi^T C phi / 2
+    system = standard_system(2 / 3)
+    K = system.tangent_stiffness()
+    kk, phi = scipy.linalg.eigh(K, system.mass_matrix)
+    soft = kk < 1e-9 * kk.max()
+    modal = np.einsum("ij,ik,kj->j", phi, system.damping_matrix, phi)[soft] / 2
+    d = slowest_decay_rate(system)
+    assert soft.sum() == 3
+    assert d.rate <= modal.min() + 1e-12
+    assert d.rate > 0.02
+    assert "zero tangent stiffness" in d.note
+
+
+def test_transient_and_windows_follow_the_decay_rate():
+    system = standard_system(0.9)
+    w = np.array([0.05, 0.3, 1.0, 2.9])
+    run = steady_state(system, eccentric_excitation(), w)
+    rate = run.decay.rate
+    delta = 10 ** (0.01 / 20) - 1
+    t_tr = math.log(1 / delta) / rate
+    P = 2 * np.pi / w
+    # whole periods, the smallest number covering ln(1/delta)/rate and 1/rate
+    assert np.all(run.transient_time >= t_tr - 1e-9)
+    assert np.all(run.transient_time < t_tr + P + 1e-9)
+    assert np.all(run.window_time >= np.minimum(1 / rate, P) - 1e-9)
+    assert np.all(run.window_time < np.maximum(1 / rate, P) + P + 1e-9)
+    assert np.allclose(run.transient_time / P, np.round(run.transient_time / P))
+    assert np.all(run.n_windows >= 2)
+
+
+# ----------------------------------------------------------------- accuracy
+def test_rk4_converges_at_fourth_order_to_the_exact_linear_steady_state():
+    system = standard_system(1.0)
+    exc = eccentric_excitation()
+    w = np.array([0.6, 1.0, 1.8])
+    exact = _exact_linear_db(system, exc, w)
+    settings = SteadyStateSettings(transient_time=700.0, min_windows=2, max_windows=2)
+    err = []
+    for n in (16, 32):
+        run = steady_state(system, exc, w, solver=RK4(steps_per_period=n), settings=settings)
+        err.append(np.max(np.abs(_T(run) - exact)))
+    assert err[1] < 2e-3
+    assert err[0] / err[1] > 10  # 16 for 4th order
+
+
+def test_compiled_solvers_agree_with_scipy_dop853_reference():
+    # Must show: compiled and reference paths agree to 0.01 dB at periodic points.
+    # QZS (l = 0.667) eccentric at the 1/5 and 1/3 superharmonics, below and above
+    # resonance; l = 0.9 near its peaks.
+    exc = eccentric_excitation()
+    cases = [(0.667, np.array([0.2, 0.334, 0.8, 1.5, 3.0])), (0.9, np.array([0.9, 1.6]))]
+    for l_hat, w in cases:
+        system = standard_system(l_hat)
+        ref = steady_state(system, exc, w, solver=ScipyReference("DOP853", 1e-10, 1e-12))
+        assert np.all(ref.status == 0)
+        for solver in (DormandPrince(), RK4(steps_per_period=64)):
+            run = steady_state(system, exc, w, solver=solver)
+            assert np.all(run.status == 0), (solver, run.status_names)
+            assert np.max(np.abs(_T(run) - _T(ref))) <= 0.01, (l_hat, solver)
+
+
+def test_dense_output_samples_are_the_model_forces():
+    # the first sample of the final window is the force of the model at the stroboscopic
+    # state there (dense output at theta = 0 or 1 is the step state)
+    system = standard_system(0.667, H_z=0.5)
+    w = np.array([0.45, 1.3])
+    run = steady_state(system, eccentric_excitation(), w)
+    for i in range(w.size):
+        P = run.window_periods[i]
+        y = run.strobe[i, (run.n_windows[i] - 1) * P]
+        Ft = system.transmitted_force(y[:6], y[6:], method="reference")
+        assert np.allclose(run.final_samples(i)[0], Ft, rtol=1e-6, atol=1e-12)
+        # per-isolator RMS forces add up, in mean square, no higher than their sum's bound
+        iso = run.isolator_rms[i]
+        assert np.all(np.sum(iso, axis=0) >= run.window_rms[i, run.n_windows[i] - 1] - 1e-12)
+
+
+def test_sweep_carries_the_final_state_to_the_next_point():
+    system = standard_system(0.667)
+    exc = vertical_excitation()
+    w = np.array([0.3, 0.35, 0.4])
+    run = steady_state(system, exc, w, protocol="sweep-up")
+    # continuing from point 0's final state reproduces point 1 exactly
+    cont = steady_state(system, exc, w[1:2], protocol="sweep-up", initial=run.y_end[0])
+    assert np.allclose(cont.window_rms[0], run.window_rms[1], rtol=1e-12, equal_nan=True)
+    # a sweep down visits the points in decreasing order
+    down = steady_state(system, exc, w, protocol="sweep-down")
+    cont = steady_state(system, exc, w[1:2], protocol="sweep-down", initial=down.y_end[2])
+    assert np.allclose(cont.window_rms[0], down.window_rms[1], rtol=1e-12, equal_nan=True)
+
+
+# ----------------------------------------------------------------- failure modes
+def _softening_system(k1=1.0, k3=-40.0):
+    body = RigidBody(1.0, np.eye(3))
+    vert = PolynomialLaw((k1 / 8, 0.0, k3 / 8))
+    lat = PolynomialLaw((1 / 8,))
+    pos = standard_system().positions
+    return System(body, [Isolator(p, laws=(lat, lat, vert), damping=(0.06 / 8,) * 3)
+                         for p in pos])
+
+
+@pytest.mark.parametrize("system", [_softening_system(), _softening_system(k1=-0.2, k3=0.0)],
+                         ids=["softening-cubic", "negative-stiffness"])
+def test_divergence_stops_with_a_status(system):
+    # a softening spring under a large force escapes; negative stiffness grows
+    # exponentially: both must stop, flagged, quickly (never hang, never NaN unannounced)
+    import time
+
+    t0 = time.perf_counter()
+    run = steady_state(system, hslds.Excitation(force=(0, 0, 0.3)), [0.5, 2.0])
+    assert time.perf_counter() - t0 < 60
+    names = run.status_names
+    assert all(n in ("diverged", "step size too small") for n in names), names
+    res = hslds.transmissibility(system, hslds.Excitation(force=(0, 0, 0.3)), [0.5])
+    assert np.all(np.isnan(res.db))
+    assert res.failed.all()
+    assert "T is NaN there" in res.message and res.status[0] in res.message
+
+
+def test_step_limit_is_a_status():
+    run = steady_state(standard_system(0.9), eccentric_excitation(), [1.0],
+                       solver=DormandPrince(max_steps=50))
+    assert run.status_names == ["step limit"]
+    assert run.steps[0] + run.rejected[0] <= 50
+
+
+def test_status_names_cover_codes():
+    assert STATUS_NAMES[0] == "converged" and "not run" in STATUS_NAMES
+
+
+# ----------------------------------------------------------------- validation
+@pytest.mark.parametrize("make, name", [
+    (lambda: DormandPrince(rtol=0.0), "rtol"),
+    (lambda: DormandPrince(atol=-1.0), "atol"),
+    (lambda: RK4(steps_per_period=2), "steps_per_period"),
+    (lambda: RK4(steps_per_period=20.5), "steps_per_period"),
+    (lambda: ScipyReference(method="LSODA"), "method"),
+    (lambda: ScipyReference(physics="fast"), "physics"),
+    (lambda: SteadyStateSettings(max_windows=1), "max_windows"),
+    (lambda: SteadyStateSettings(tol_db=-1.0), "tol_db"),
+    (lambda: SteadyStateSettings(samples_per_period=2), "samples_per_period"),
+])
+def test_bad_solver_and_settings_parameters(make, name):
+    with pytest.raises(ValueError, match=f"'{name}'"):
+        make()
+
+
+@pytest.mark.parametrize("omega, name", [([0.0, 1.0], "omega"), ([], "omega"),
+                                         ([1.0, np.nan], "omega"), ([[1.0]], "omega")])
+def test_bad_frequencies(omega, name):
+    with pytest.raises(ValueError, match=f"'{name}'"):
+        steady_state(standard_system(), eccentric_excitation(), omega)
+
+
+def test_bad_types_and_protocols():
+    s, e = standard_system(), eccentric_excitation()
+    with pytest.raises(ValueError, match="'solver'"):
+        steady_state(s, e, [1.0], solver="RK45")
+    with pytest.raises(ValueError, match="'protocol'"):
+        steady_state(s, e, [1.0], protocol="from-rest")
+    with pytest.raises(ValueError, match="'excitation'"):
+        steady_state(s, np.ones(6), [1.0])
+    with pytest.raises(ValueError, match="'initial'"):
+        steady_state(s, e, [1.0], initial=np.zeros((1, 12)))
+    with pytest.raises(ValueError, match="'initial'"):
+        steady_state(s, e, [1.0, 2.0], protocol="linear", initial=np.zeros((3, 12)))
+
+
+# ----------------------------------------------------------------- progress, interrupt
+def test_progress_is_reported_per_chunk_and_interrupt_keeps_finished_points():
+    system, exc = standard_system(0.9), eccentric_excitation()
+    w = np.linspace(0.5, 2.0, 8)
+    seen = []
+    steady_state(system, exc, w, chunk_size=3, progress=lambda d, n: seen.append((d, n)))
+    assert seen == [(3, 8), (6, 8), (8, 8)]
+
+    def stop(done, total):
+        raise KeyboardInterrupt
+
+    with pytest.raises(SteadyStateInterrupted) as info:
+        steady_state(system, exc, w, chunk_size=3, progress=stop)
+    part = info.value.partial
+    assert isinstance(info.value, KeyboardInterrupt)
+    assert part.status_names[:3] == ["converged"] * 3
+    assert part.status_names[3:] == ["not run"] * 5
+    assert np.all(np.isfinite(part.window_rms[:3, 0]))
