@@ -13,6 +13,7 @@ __all__ = [
     "check_positive",
     "check_in_range",
     "describe",
+    "check_frequencies",
 ]
 
 
@@ -100,3 +101,16 @@ def check_in_range(
         hi = ")" if high_open else "]"
         raise ValueError(f"parameter '{name}' = {v!r}: must be in {lo}{low}, {high}{hi}")
     return v
+
+
+def check_frequencies(omega, name: str = "omega") -> np.ndarray:
+    """Validate a frequency grid: 1-D, non-empty, finite, every entry > 0."""
+    w = np.atleast_1d(as_real_array(name, omega))
+    if w.ndim != 1:
+        raise ValueError(f"parameter '{name}' has shape {w.shape}: must be a 1-D grid")
+    if w.size == 0:
+        raise ValueError(f"parameter '{name}' is empty: must hold at least one frequency")
+    if np.any(w <= 0):
+        bad = float(w[w <= 0][0])
+        raise ValueError(f"parameter '{name}' contains {bad!r}: every frequency must be > 0")
+    return w

@@ -7,25 +7,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from .._validation import as_real_array
+from .._validation import as_real_array, check_frequencies
 from ..model import DOF_NAMES, Excitation, System
 
 __all__ = ["Modes", "modes", "LinearTransmissibility", "linear_transmissibility",
            "check_frequencies"]
-
-
-def check_frequencies(omega, name="omega"):
-    """Validate a frequency grid: 1-D, non-empty, finite, > 0."""
-    w = as_real_array(name, omega)
-    w = np.atleast_1d(w)
-    if w.ndim != 1:
-        raise ValueError(f"parameter '{name}' has shape {w.shape}: must be a 1-D grid")
-    if w.size == 0:
-        raise ValueError(f"parameter '{name}' is empty: must hold at least one frequency")
-    if np.any(w <= 0):
-        bad = float(w[w <= 0][0])
-        raise ValueError(f"parameter '{name}' contains {bad!r}: every frequency must be > 0")
-    return w
 
 
 @dataclass(frozen=True, eq=False)

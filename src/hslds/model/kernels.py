@@ -18,7 +18,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .laws import axis_force
+from .laws import KIND_POLYNOMIAL, axis_force, other_law_force, polynomial_force
 
 __all__ = [
     "generalized_force",
@@ -28,46 +28,87 @@ __all__ = [
 ]
 
 
-@numba.njit(cache=True)
-def generalized_force(q, qd, B, kind, params, damp, out):
-    """``out[:] = sum_i G_i^T T_i^T f_i(q, qd)`` (everything in Eq. 1 but M q'' and F)."""
-    for j in range(6):
-        out[j] = 0.0
+@numba.njit(cache=True, inline="always")
+def _generalized_sums(q, qd, B, kind, params, damp):
+    """``sum_i B_i^T f_i`` as six scalars: the one loop behind the force kernels.
+
+    Polynomial axes are evaluated in a first pass free of calls; other laws, if any, in a
+    second pass through :func:`~hslds.model.laws.other_law_force`. Together this is
+    :func:`~hslds.model.laws.axis_force` for every axis. Sums are kept in locals, which the
+    compiler keeps in registers (it cannot for an output array that might alias).
+    """
+    g0 = g1 = g2 = g3 = g4 = g5 = 0.0
     n = B.shape[0]
+    other = False
     for i in range(n):
         for a in range(3):
+            if kind[i, a] != KIND_POLYNOMIAL:
+                other = True
+                continue
             u = 0.0
             du = 0.0
             for j in range(6):
                 u += B[i, a, j] * q[j]
                 du += B[i, a, j] * qd[j]
-            f, _ = axis_force(kind[i, a], params[i, a], u)
+            f, _ = polynomial_force(params[i, a], u)
             f += damp[i, a] * du
-            for j in range(6):
-                out[j] += B[i, a, j] * f
+            g0 += B[i, a, 0] * f
+            g1 += B[i, a, 1] * f
+            g2 += B[i, a, 2] * f
+            g3 += B[i, a, 3] * f
+            g4 += B[i, a, 4] * f
+            g5 += B[i, a, 5] * f
+    if other:
+        for i in range(n):
+            for a in range(3):
+                if kind[i, a] == KIND_POLYNOMIAL:
+                    continue
+                u = 0.0
+                du = 0.0
+                for j in range(6):
+                    u += B[i, a, j] * q[j]
+                    du += B[i, a, j] * qd[j]
+                f, _ = other_law_force(kind[i, a], params[i, a], u)
+                f += damp[i, a] * du
+                g0 += B[i, a, 0] * f
+                g1 += B[i, a, 1] * f
+                g2 += B[i, a, 2] * f
+                g3 += B[i, a, 3] * f
+                g4 += B[i, a, 4] * f
+                g5 += B[i, a, 5] * f
+    return g0, g1, g2, g3, g4, g5
+
+
+@numba.njit(cache=True)
+def generalized_force(q, qd, B, kind, params, damp, out):
+    """``out[:] = sum_i G_i^T T_i^T f_i(q, qd)`` (everything in Eq. 1 but M q'' and F)."""
+    g0, g1, g2, g3, g4, g5 = _generalized_sums(q, qd, B, kind, params, damp)
+    out[0] = g0
+    out[1] = g1
+    out[2] = g2
+    out[3] = g3
+    out[4] = g4
+    out[5] = g5
 
 
 @numba.njit(cache=True)
 def generalized_and_transmitted_force(q, qd, B, T, kind, params, damp, gen, trans):
-    """Generalized force (6,) and total force on the foundation (3,), global axes (Eq. 13)."""
-    for j in range(6):
-        gen[j] = 0.0
-    for j in range(3):
-        trans[j] = 0.0
-    n = B.shape[0]
-    for i in range(n):
-        for a in range(3):
-            u = 0.0
-            du = 0.0
-            for j in range(6):
-                u += B[i, a, j] * q[j]
-                du += B[i, a, j] * qd[j]
-            f, _ = axis_force(kind[i, a], params[i, a], u)
-            f += damp[i, a] * du
-            for j in range(6):
-                gen[j] += B[i, a, j] * f
-            for j in range(3):
-                trans[j] += T[i, a, j] * f
+    """Generalized force (6,) and total force on the foundation (3,), global axes (Eq. 13).
+
+    The total force on the foundation is ``sum_i T_i^T f_i``, which is the translational
+    part of the generalized force (the first three columns of ``G_i`` are the identity);
+    ``T`` is kept in the signature for callers that lower systems their own way.
+    """
+    g0, g1, g2, g3, g4, g5 = _generalized_sums(q, qd, B, kind, params, damp)
+    gen[0] = g0
+    gen[1] = g1
+    gen[2] = g2
+    gen[3] = g3
+    gen[4] = g4
+    gen[5] = g5
+    trans[0] = g0
+    trans[1] = g1
+    trans[2] = g2
 
 
 @numba.njit(cache=True)

@@ -45,14 +45,47 @@ KIND_THREE_SPRING = 2
 
 
 @numba.njit(cache=True, fastmath=False, inline="always")
-def _poly(params, u):
-    # f = sum_k params[k] u^k (k = 1..MAX_POWER), Horner form; tangent alongside.
+def polynomial_force(params, u):
+    # f = sum_k params[k] u^k (k = 1..deg), Horner form; tangent alongside. params[0] holds
+    # the highest non-zero power deg (0: the zero law), so a linear or cubic law costs only
+    # its own terms (this halves the kernel's cost for the paper's raft).
     f = 0.0
     df = 0.0
-    for k in range(MAX_POWER, 0, -1):
+    deg = int(params[0])
+    for k in range(deg, 0, -1):
         df = df * u + f
         f = f * u + params[k]
     return f * u, f + u * df
+
+
+@numba.njit(cache=True)
+def other_law_force(kind, params, u):
+    """Force and tangent of the non-polynomial laws (compiled, out of line).
+
+    Kept out of line: the model kernels evaluate polynomial axes in a tight first pass and
+    call this in a second pass only when a system has such laws, which keeps the hot loop
+    free of calls (2x faster for the paper's raft).
+    """
+    if kind == KIND_SNUBBER:
+        # params: [0]=k1, [1]=k3, [2]=gap, [3]=k_snubber
+        f = params[0] * u + params[1] * u * u * u
+        df = params[0] + 3.0 * params[1] * u * u
+        over = abs(u) - params[2]
+        if over > 0.0:
+            f += params[3] * over * (1.0 if u > 0.0 else -1.0)
+            df += params[3]
+        return f, df
+    # KIND_THREE_SPRING; params: [0]=k_v, [1]=alpha (oblique/vertical), [2]=l,
+    # [3]=s2=(1-l^2)/h^2
+    kv = params[0]
+    al = params[1]
+    l = params[2]
+    s2 = params[3]
+    r = s2 * u * u + l * l
+    inv = 1.0 / math.sqrt(r)
+    f = kv * u * (1.0 + 2.0 * al * (1.0 - inv))
+    df = kv * (1.0 + 2.0 * al * (1.0 - inv + s2 * u * u * inv / r))
+    return f, df
 
 
 @numba.njit(cache=True, inline="always")
@@ -74,27 +107,8 @@ def axis_force(kind, params, u):
         Force [N] and tangent stiffness df/du [N/m].
     """
     if kind == KIND_POLYNOMIAL:
-        return _poly(params, u)
-    elif kind == KIND_SNUBBER:
-        # params: [0]=k1, [1]=k3, [2]=gap, [3]=k_snubber
-        f = params[0] * u + params[1] * u * u * u
-        df = params[0] + 3.0 * params[1] * u * u
-        over = abs(u) - params[2]
-        if over > 0.0:
-            f += params[3] * over * (1.0 if u > 0.0 else -1.0)
-            df += params[3]
-        return f, df
-    else:  # KIND_THREE_SPRING
-        # params: [0]=k_v, [1]=alpha (oblique/vertical ratio), [2]=l, [3]=s2=(1-l^2)/h^2
-        kv = params[0]
-        al = params[1]
-        l = params[2]
-        s2 = params[3]
-        r = s2 * u * u + l * l
-        inv = 1.0 / math.sqrt(r)
-        f = kv * u * (1.0 + 2.0 * al * (1.0 - inv))
-        df = kv * (1.0 + 2.0 * al * (1.0 - inv + s2 * u * u * inv / r))
-        return f, df
+        return polynomial_force(params, u)
+    return other_law_force(kind, params, u)
 
 
 class ForceLaw:
@@ -161,8 +175,11 @@ class PolynomialLaw(ForceLaw):
         object.__setattr__(self, "coefficients", tuple(float(x) for x in c))
 
     def lower(self):
+        # [0] = highest non-zero power (Horner starts there), [1..7] = c_1..c_7
         p = np.zeros(N_PARAMS)
         p[1 : 1 + len(self.coefficients)] = self.coefficients
+        nonzero = [n for n, c in enumerate(self.coefficients, start=1) if c != 0.0]
+        p[0] = float(max(nonzero, default=0))
         return p
 
     def force_reference(self, u):

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from ..._validation import as_real_array, check_in_range, check_positive
+from ..._validation import as_real_array, check_frequencies, check_in_range, check_positive
 from ...model import Excitation, System
 from . import _core
 from .lowering import lower_rhs
@@ -296,20 +296,6 @@ class SteadyStateRun:
 
 
 # ----------------------------------------------------------------------- helpers
-def check_frequency_grid(omega, name="omega") -> np.ndarray:
-    """1-D, non-empty, finite, > 0 (the same rule as hslds.analysis.linear)."""
-    w = as_real_array(name, omega)
-    w = np.atleast_1d(w)
-    if w.ndim != 1:
-        raise ValueError(f"parameter '{name}' has shape {w.shape}: must be a 1-D grid")
-    if w.size == 0:
-        raise ValueError(f"parameter '{name}' is empty: must hold at least one frequency")
-    if np.any(w <= 0):
-        bad = float(w[w <= 0][0])
-        raise ValueError(f"parameter '{name}' contains {bad!r}: every frequency must be > 0")
-    return w
-
-
 def _linear_response(system, A, omega):
     """Complex amplitudes of q for the system linearised at rest, (F, 6)."""
     K = system.tangent_stiffness(np.zeros(6))
@@ -380,7 +366,7 @@ def steady_state(system: System, excitation: Excitation, omega, *, protocol: str
         raise ValueError(
             f"parameter 'excitation' = {excitation!r}: must be a hslds.Excitation"
         )
-    w = check_frequency_grid(omega)
+    w = check_frequencies(omega)
     if protocol not in PROTOCOLS:
         raise ValueError(f"parameter 'protocol' = {protocol!r}: must be one of {PROTOCOLS}")
     solver = DormandPrince() if solver is None else solver
