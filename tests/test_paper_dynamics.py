@@ -7,13 +7,15 @@ protocol-dependent values.
 """
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
 from hslds.model import hslds_coefficients
-from hslds.paper.figures import FIGURES, VERDICTS, FigureResult
+from hslds.paper import standard_system
+from hslds.paper.figures import FIGURES, FigureResult
 from hslds.paper.figures import dynamics as dyn
 
 GRID6 = np.linspace(0.05, 3.0, 60)
@@ -38,16 +40,30 @@ def test_fig06_onsets_match_the_closed_forms(fig6):
 
 
 def test_fig06_qzs_onset_depends_on_the_protocol(fig6):
-    # PHYSICS.md §3: from rest about 77 %, sweep down about 78 %, sweep up about 68 %
+    # PHYSICS.md §3: from rest about 77 %, sweep down about 78 %, sweep up about 68 %.
+    # Rest and sweep-down are only ~0.6 points apart, so +-1-point bands overlap; they are
+    # told apart by the jump frequencies themselves: sweeping down stays on the upper
+    # branch longer, so its onset lies below the one from rest (0.312 vs 0.321 here, ten
+    # times the refined bracket width).
     pct = fig6.data["onset_percent"]
-    for p, expected in (("rest", 77.0), ("sweep-down", 78.0), ("sweep-up", 68.0)):
-        assert abs(float(pct.sel(protocol=p, l_hat=0.667)) - expected) <= 1.5, p
-    # the paper's 30.3 / 12.7 are about one point above sqrt(2 k_lz): "differs"
+    for p, expected in dyn.QZS_ONSET_EXPECTED.items():
+        assert abs(float(pct.sel(protocol=p, l_hat=0.667)) - expected) <= 1.0, p
+    on = fig6.data["onset"]
+    assert (float(on.sel(protocol="sweep-down", l_hat=0.667))
+            < float(on.sel(protocol="rest", l_hat=0.667)) - 0.005)
+    assert (float(on.sel(protocol="rest", l_hat=0.667))
+            < float(on.sel(protocol="sweep-up", l_hat=0.667)) - 0.05)
     claims = {c.id: c for c in fig6.claims}
-    assert claims["fig06.onset_l0.8.rest"].verdict == "differs"
-    assert claims["fig06.onset_l0.9.sweep-up"].verdict == "differs"
-    assert claims["fig06.els_onset.rest"].verdict == "reproduced"
-    assert claims["fig06.order.rest"].verdict == "reproduced"
+    for p in ("rest", "sweep-up", "sweep-down"):
+        # the paper's 30.3 / 12.7 are about one point above sqrt(2 k_lz): ours agree with
+        # the closed form, not the paper -> "differs"; the QZS jump agrees with PHYSICS.md
+        # §3's value for its protocol, not with 76.8 % (sweep-up: 68 %) -> "differs"
+        assert claims[f"fig06.onset_l0.8.{p}"].verdict == "differs", p
+        assert claims[f"fig06.onset_l0.9.{p}"].verdict == "differs", p
+        assert claims[f"fig06.els_onset.{p}"].verdict == "reproduced", p
+        assert claims[f"fig06.order.{p}"].verdict == "reproduced", p
+        assert "refined (3 rounds)" in claims[f"fig06.onset_l0.8.{p}"].ours, p
+    assert claims["fig06.onset_l0.667.sweep-up"].verdict == "differs"
     assert "PHYSICS.md" in claims["fig06.onset_l0.667.rest"].explanation
     assert "sweep-down" in claims["fig06.onset_l0.667.sweep-down"].protocol
 
@@ -62,10 +78,18 @@ def test_fig06_result_contract(fig6, tmp_path):
     for key in ("parameters", "protocol", "solver", "tol_db", "solver_counters"):
         assert key in d.attrs
     assert d.attrs["solver_counters"]["rhs_evaluations"] > 0
-    assert all(c.verdict in VERDICTS for c in fig6.claims)
+    # the paper's caption: xi = 0.06 and Eq. (14) f_z = 0.01; read from the system used
+    assert d.attrs["parameters"]["xi"] == pytest.approx(0.06, rel=1e-12)
+    assert d.attrs["parameters"]["excitation"].endswith("f_z = 0.01")
     paths = fig6.save(tmp_path)
     assert {"png", "csv", "nc", "json"} <= set(paths)
     assert paths["png"].stat().st_size > 10_000
+
+
+def test_provenance_reads_the_damping_of_the_system():
+    # not a copied 0.06: a system built with another xi reports that xi
+    assert dyn._damping_ratio(standard_system(xi=0.03)) == pytest.approx(0.03, rel=1e-12)
+    assert dyn._damping_ratio(standard_system(xi=0.06)) == pytest.approx(0.06, rel=1e-12)
 
 
 @pytest.mark.parametrize("n", range(7, 14))
@@ -78,10 +102,129 @@ def test_eccentric_figures_follow_the_contract(n):
     assert d["T"].dims == ("curve", "omega", "direction")
     assert d.sizes["curve"] == (4 if n in (10, 11) else 3)
     assert d.attrs["protocol"] == "rest" and d.attrs["tol_db"] == 0.01
-    assert d.attrs["parameters"]["xi"] == 0.06
+    # the paper's captions: xi = 0.06 ("otherwise standard conditions")
+    assert d.attrs["parameters"]["xi"] == pytest.approx(0.06, rel=1e-12)
     assert np.all(d["transient_time"] > 200)
-    assert res.claims and all(c.verdict in VERDICTS for c in res.claims)
+    assert res.claims
     assert all(c.protocol.startswith("protocol rest") for c in res.claims)
+
+
+# Verdicts on the 16-point grid, each for a reason independent of the code under test:
+# - Hz_little_effect_Tz: z decouples from x, y to first order (Eq. 11: the a_z coupling
+#   moves only the lateral/rotational block), so T_z barely changes with H_z;
+# - Hz_high_frequency: x_ELS ~ F_x (1 + a_z^2 / a_x^2) (PHYSICS.md §2, Eq. 7): the mass-line
+#   level rises with a_z, i.e. with H_z;
+# - secondary_peaks for l_hat = 0.8, 0.9: weakly nonlinear, no superharmonic > 1 dB (and a
+#   16-point grid cannot resolve the QZS peaks of Fig. 7 a few hundredths wide, so Fig. 7's
+#   claim must come out "not reproduced" here, not "reproduced" by a fake peak);
+# - Dr_little_effect: the D_r layout changes only the y-alpha/pitch block; T_x, T_z stay.
+COARSE_VERDICTS = {
+    7: {"fig07.Hz_little_effect_Tz": "reproduced", "fig07.Hz_high_frequency": "reproduced",
+        "fig07.secondary_peaks": "not reproduced"},
+    8: {"fig08.Hz_little_effect_Tz": "reproduced", "fig08.Hz_high_frequency": "reproduced",
+        "fig08.secondary_peaks": "reproduced"},
+    9: {"fig09.Hz_little_effect_Tz": "reproduced", "fig09.Hz_high_frequency": "reproduced",
+        "fig09.secondary_peaks": "reproduced"},
+    12: {"fig12.Dr_little_effect_Tx": "reproduced", "fig12.Dr_little_effect_Tz": "reproduced"},
+    13: {"fig13.Dr_little_effect_Tx": "reproduced", "fig13.Dr_little_effect_Tz": "reproduced"},
+}
+
+
+@pytest.mark.parametrize("n", sorted(COARSE_VERDICTS))
+def test_eccentric_figure_verdicts_on_a_coarse_grid(n):
+    claims = {c.id: c for c in FIGURES[n](omega=COARSE).claims}
+    for cid, verdict in COARSE_VERDICTS[n].items():
+        assert claims[cid].verdict == verdict, (cid, claims[cid].ours)
+
+
+def test_non_paper_parameters_are_labelled_extrapolated():
+    res = dyn.fig07(omega=COARSE, l_hat=0.7)
+    ids = {c.id for c in res.claims}
+    assert "fig07.secondary_peaks" not in ids
+    c = next(c for c in res.claims if c.id == "fig07.secondary_peaks.extrapolated")
+    assert c.statement.startswith("[extrapolated (not the paper's parameters)")
+
+
+# ---------------------------------------------------------------- verdict helpers (stubs)
+def _stub(omega, db_x, periodic=None, failed=None, period=None):
+    omega = np.asarray(omega, dtype=float)
+    db = np.zeros((omega.size, 3))
+    db[:, 0] = db_x
+    periodic = np.ones(omega.size, bool) if periodic is None else np.asarray(periodic)
+    failed = np.zeros(omega.size, bool) if failed is None else np.asarray(failed)
+    period = np.where(periodic, 1, 0) if period is None else np.asarray(period)
+    return SimpleNamespace(omega=omega, db=db, periodic=periodic, failed=failed,
+                           period=period, protocol="rest")
+
+
+def test_verdict_rule():
+    # reproduced: within the paper's tolerance; differs: off the paper, on the expectation
+    assert dyn._verdict(30.4, 30.3, 0.5, 29.3, 0.5)[0] == "reproduced"
+    assert dyn._verdict(29.3, 30.3, 0.5, 29.29, 0.5)[0] == "differs"
+    # a bug giving 20 % is neither
+    assert dyn._verdict(20.0, 30.3, 0.5, 29.29, 0.5)[0] == "not reproduced"
+    # NaN is undetermined, never "differs"
+    v, note = dyn._verdict(float("nan"), 30.3, 0.5, 29.29, 0.5)
+    assert v == "not reproduced" and "undetermined" in note
+    assert dyn._verdict(1.5, math.sqrt(2), 1e-3)[0] == "not reproduced"
+
+
+def test_peak_search_skips_failed_and_non_periodic_points():
+    w = np.linspace(0.1, 0.6, 11)
+    y = -10.0 + 0 * w
+    y[3] = np.nan                         # failed point: not a 1000 dB peak
+    failed = np.zeros(w.size, bool)
+    failed[3] = True
+    periodic = ~failed
+    y[7] = 5.0                            # a "peak" at a non-periodic point: excluded
+    periodic[7] = False
+    res = _stub(w, y, periodic=periodic, failed=failed)
+    pw, _, _, _, excluded = dyn._peaks(res, 0, 0.1, 0.6, prominence=1.0)
+    assert pw.size == 0 and excluded == 2
+    prom, excl = dyn._secondary_prominence(res, 0, 0.1, 0.6)
+    assert prom == 0.0 and excl == 2
+    # the same curve with the point periodic: one real peak of 15 dB prominence
+    periodic[7] = True
+    pw, _, pp, _, excluded = dyn._peaks(_stub(w, y, periodic=periodic, failed=failed), 0,
+                                        0.1, 0.6, prominence=1.0)
+    assert pw.tolist() == [w[7]] and pp[0] == pytest.approx(15.0) and excluded == 1
+
+
+def test_little_effect_without_common_data_is_undetermined():
+    w = np.linspace(0.1, 1.0, 5)
+    a = _stub(w, np.zeros(5), periodic=np.zeros(5, bool))
+    b = _stub(w, np.zeros(5))
+    stats = [dyn._diff_stats(a, b, 0)]
+    assert stats[0][3] == 0 and all(math.isnan(v) for v in stats[0][:3])
+    v, text = dyn._little_effect(stats)
+    assert v == "not reproduced" and "no finite data" in text
+    # a finite comparison next to a NaN one must not hide it (no Python max over NaN)
+    c = _stub(w, np.full(5, 3.0))
+    v, _ = dyn._little_effect([dyn._diff_stats(b, b, 0), stats[0]])
+    assert v == "not reproduced"
+    assert dyn._little_effect([dyn._diff_stats(c, b, 0)])[0] == "not reproduced"
+    assert dyn._little_effect([dyn._diff_stats(b, b, 0)])[0] == "reproduced"
+
+
+def test_harmonic_verdict_needs_a_closed_period_one_map():
+    # (direction, Omega, prominence, name, dominant order, period)
+    sup = [(0, 1 / 3, 7.0, "3Ω", 3.0, 1), (1, 0.2, 6.0, "5Ω", 5.0, 1)]
+    assert dyn._harmonic_verdict(sup, [1.0])[0] == "differs"
+    # one peak whose stroboscopic map closes only with period 2: undetermined
+    v, why = dyn._harmonic_verdict([sup[0], (1, 0.2, 6.0, "5Ω", 5.0, 2)], [1.0])
+    assert v == "not reproduced" and "undetermined" in why
+    # odd superharmonic but k Omega far from every lateral mode
+    assert dyn._harmonic_verdict(sup, [1.6])[0] == "not reproduced"
+    assert dyn._harmonic_verdict([(0, 0.8, 3.0, "Ω/2", 0.5, 2)])[0] == "reproduced"
+    assert dyn._harmonic_verdict([])[0] == "not reproduced"
+
+
+def test_onset_without_crossing_says_so():
+    w = np.linspace(0.5, 3.0, 6)
+    res = _stub(w, -5.0 - w)
+    res.db[:, 2] = -5.0 - w
+    on, br, ev, status = dyn.onset_frequency(standard_system(l_hat=1.0), None, res)
+    assert math.isnan(on) and ev == 0 and status == "no crossing on the grid"
 
 
 def test_fig07_marks_non_periodic_points():
@@ -103,9 +246,14 @@ def test_fig10_and_fig11_claims():
     assert c10["fig10.no_effect_of_l"].verdict == "reproduced"
     c11 = {c.id: c for c in dyn.fig11().claims}
     assert c11["fig11.qzs_secondary_peaks"].verdict == "reproduced"
-    assert c11["fig11.qzs_subharmonic"].verdict == "not reproduced"
+    # superharmonic with a closed period-1 map at every peak, k Omega at the x/y modes:
+    # the paper's "subharmonic" differs for PHYSICS.md §3's reason
+    assert c11["fig11.qzs_subharmonic"].verdict == "differs"
     assert "3Ω" in c11["fig11.qzs_subharmonic"].ours
-    assert c11["fig11.els_two_peaks_Tx"].verdict == "not reproduced"
+    assert "period 1" in c11["fig11.qzs_subharmonic"].ours
+    # one merged T_x peak between the x-beta modes (hslds.modes: 0.966, 1.036)
+    assert c11["fig11.els_two_peaks_Tx"].verdict == "differs"
+    assert "0.966, 1.036" in c11["fig11.els_two_peaks_Tx"].explanation
     assert c11["fig11.els_two_peaks_Ty"].verdict == "reproduced"
 
 

@@ -4,21 +4,10 @@
 """
 
 from ._base import VERDICTS, Claim, FigureResult
+from .dynamics import fig06, fig07, fig08, fig09, fig10, fig11, fig12, fig13
+from .statics import fig02, fig03, fig04, fig05
 
-FIGURES: dict = {}
-
-try:  # statics figures (Figs. 2-5)
-    from .statics import fig02, fig03, fig04, fig05
-
-    FIGURES.update({2: fig02, 3: fig03, 4: fig04, 5: fig05})
-except ImportError:  # pragma: no cover - during development only
-    pass
-try:  # dynamics figures (Figs. 6-13)
-    from .dynamics import fig06, fig07, fig08, fig09, fig10, fig11, fig12, fig13
-
-    FIGURES.update({6: fig06, 7: fig07, 8: fig08, 9: fig09, 10: fig10, 11: fig11,
-                    12: fig12, 13: fig13})
-except ImportError:  # pragma: no cover - during development only
-    pass
+FIGURES: dict = {2: fig02, 3: fig03, 4: fig04, 5: fig05, 6: fig06, 7: fig07, 8: fig08,
+                 9: fig09, 10: fig10, 11: fig11, 12: fig12, 13: fig13}
 
 __all__ = ["Claim", "FigureResult", "VERDICTS", "FIGURES"]

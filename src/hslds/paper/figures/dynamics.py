@@ -45,6 +45,15 @@ L_QZS = 0.667
 L_VALUES = (0.667, 0.8, 0.9, 1.0)
 #: paper text after Eq. (15): (Omega_4 - Omega_i) / Omega_4 for l = 0.667, 0.8, 0.9
 PAPER_ONSET_PERCENT = {0.667: 76.8, 0.8: 30.3, 0.9: 12.7}
+#: PHYSICS.md §3: the QZS jump onset by protocol [%] ("about"), and its tolerance [points]
+QZS_ONSET_EXPECTED = {"rest": 77.0, "sweep-down": 78.0, "sweep-up": 68.0}
+QZS_ONSET_TOL = 1.0
+#: tolerance [points] of an onset percentage to the paper's and to sqrt(2 k_lz)
+PAPER_ONSET_TOL = 0.5
+LINEAR_ONSET_TOL = 0.5
+#: relative widening of the x-beta mode pair within which one merged ELS T_x peak counts
+#: as PHYSICS.md §3's "the two modes merge into one peak"
+MODE_PEAK_TOL = 0.05
 ONSET_PROTOCOLS = ("rest", "sweep-up", "sweep-down")
 _DIRS = ("x", "y", "z")
 LHAT = r"$\hat{l}$"  # mathtext: the combining hat of "l̂" renders misplaced
@@ -215,6 +224,11 @@ def onset_frequency(system, excitation, result: TransmissibilityResult, *, direc
         The final bracketing frequencies.
     evaluations : int
         Extra frequency points integrated.
+    status : str
+        ``"refined (n rounds)"``, ``"no crossing on the grid"`` (onset NaN) or
+        ``"crossing lost in refinement round k ..."``: a refined curve (a history-dependent
+        jump) no longer crossed 0 dB, and the onset is interpolated in the last bracket
+        that did.
 
     Notes
     -----
@@ -234,14 +248,15 @@ def onset_frequency(system, excitation, result: TransmissibilityResult, *, direc
     down = protocol == "sweep-down"
     i = _first_up_crossing_downward(w, y) if down else _last_down_crossing(w, y)
     if i is None:
-        return float("nan"), (float("nan"), float("nan")), 0
+        return float("nan"), (float("nan"), float("nan")), 0, "no crossing on the grid"
     lo, hi = float(w[i]), float(w[i + 1])
     ylo, yhi = float(y[i]), float(y[i + 1])
     # state on entry to the bracket (sweeps)
     entry = order[i + 1] if down else order[i]
     state = result.run.y_end[entry].copy()
     evals = 0
-    for _ in range(int(refinements)):
+    status = f"refined ({int(refinements)} rounds)"
+    for rnd in range(int(refinements)):
         fine = np.linspace(lo, hi, int(points) + 2)[1:-1]
         if protocol.startswith("sweep"):
             r = transmissibility(system, excitation, fine, protocol=protocol, solver=solver,
@@ -254,6 +269,8 @@ def onset_frequency(system, excitation, result: TransmissibilityResult, *, direc
         yy = np.concatenate([[ylo], r.db[:, d], [yhi]])
         j = _first_up_crossing_downward(ww, yy) if down else _last_down_crossing(ww, yy)
         if j is None:  # the refined curve lost the crossing (history-dependent jump)
+            status = (f"crossing lost in refinement round {rnd + 1} of {int(refinements)}: "
+                      f"interpolated in the last bracket [{lo:.5g}, {hi:.5g}] that had one")
             break
         if protocol.startswith("sweep"):
             # entry state of the new bracket: its upper end (sweep down) or lower end (up);
@@ -263,7 +280,7 @@ def onset_frequency(system, excitation, result: TransmissibilityResult, *, direc
                 state = r.run.y_end[k - 1].copy()
         lo, hi, ylo, yhi = ww[j], ww[j + 1], yy[j], yy[j + 1]
     onset = lo + (hi - lo) * ylo / (ylo - yhi)
-    return float(onset), (float(lo), float(hi)), evals
+    return float(onset), (float(lo), float(hi)), evals, status
 
 
 # ------------------------------------------------------------------ drawing helpers
@@ -393,34 +410,144 @@ def _fmt(x, nd=3):
     return "nan" if not np.isfinite(x) else f"{x:.{nd}g}"
 
 
+def _verdict(ours, paper, tol_paper, expected=None, tol_expected=None):
+    """The report's verdict rule (docs/reproduce.md, "How verdicts are decided").
+
+    "reproduced" if ``|ours - paper| <= tol_paper``; "differs" if not, but
+    ``|ours - expected| <= tol_expected`` (the independent expectation the explanation
+    names); "not reproduced" otherwise, and whenever ``ours`` is NaN (undetermined).
+    Returns ``(verdict, note)``, the note saying which test decided.
+    """
+    if ours is None or not np.isfinite(ours):
+        return "not reproduced", "undetermined: our value is NaN"
+    if abs(ours - paper) <= tol_paper:
+        return "reproduced", f"within {tol_paper:g} of the paper"
+    if expected is not None and np.isfinite(expected) and abs(ours - expected) <= tol_expected:
+        return "differs", (f"off the paper by more than {tol_paper:g}, within {tol_expected:g} "
+                           f"of the expectation {expected:.4g}")
+    exp = ("" if expected is None else
+           f" and more than {tol_expected:g} from the expectation {_fmt(expected, 4)}")
+    return "not reproduced", f"more than {tol_paper:g} from the paper{exp}"
+
+
+def _usable(res, d):
+    """Points of ``res`` usable for peak finding along d: finite, periodic, not failed."""
+    return np.isfinite(res.db[:, d]) & res.periodic & ~res.failed
+
+
 def _both_periodic(a, b):
     return a.periodic & b.periodic & ~a.failed & ~b.failed
 
 
 def _diff_stats(a, b, d):
+    """(median, 90th percentile, max, n) of |T_a - T_b| [dB] over points periodic and
+    finite in both; NaN statistics (and n = 0) when there is no such point."""
     m = _both_periodic(a, b) & np.isfinite(a.db[:, d]) & np.isfinite(b.db[:, d])
     diff = np.abs(a.db[m, d] - b.db[m, d])
     if diff.size == 0:
-        return float("nan"), float("nan"), float("nan")
-    return float(np.median(diff)), float(np.percentile(diff, 90)), float(diff.max())
+        return float("nan"), float("nan"), float("nan"), 0
+    return (float(np.median(diff)), float(np.percentile(diff, 90)), float(np.max(diff)),
+            int(diff.size))
+
+
+def _little_effect(stats, tol=1.0):
+    """Verdict and text for "little effect": every comparison must have finite data and a
+    90th percentile <= tol [dB]; a comparison without finite data is undetermined."""
+    if not stats or any(s[3] == 0 for s in stats):
+        return "not reproduced", "not reproduced (no finite data): no periodic point in common"
+    med = float(np.max([s[0] for s in stats]))
+    p90 = float(np.max([s[1] for s in stats]))
+    mx = float(np.max([s[2] for s in stats]))
+    n = min(s[3] for s in stats)
+    text = (f"median {med:.2g} dB, 90th percentile {p90:.2g} dB, max {mx:.2g} dB "
+            f"(>= {n} common periodic points)")
+    return ("reproduced" if p90 <= tol else "not reproduced"), text
 
 
 def _peaks(res, d, lo, hi, prominence=1.0):
-    """Local maxima of T_d inside [lo, hi] with at least ``prominence`` dB prominence."""
+    """Local maxima of T_d inside [lo, hi] with at least ``prominence`` dB prominence.
+
+    Only finite, periodic, non-failed points enter (a failed or non-periodic point has no
+    well-defined T). Returns ``(omega, T, prominence, index, excluded)``, ``excluded`` the
+    number of points inside [lo, hi] left out.
+    """
     from scipy.signal import find_peaks
 
+    ok = _usable(res, d)
+    band = (res.omega >= lo) & (res.omega <= hi)
+    excluded = int(np.sum(band & ~ok))
     order = np.argsort(res.omega)
+    order = order[ok[order]]
     w = res.omega[order]
-    y = np.nan_to_num(res.db[order, d], nan=-1e3)
+    y = res.db[order, d]
+    if w.size < 3:
+        e = np.zeros(0)
+        return e, e, e, np.zeros(0, dtype=int), excluded
     idx, props = find_peaks(y, prominence=prominence)
     keep = (w[idx] >= lo) & (w[idx] <= hi)
-    return w[idx][keep], y[idx][keep], props["prominences"][keep], order[idx][keep]
+    return w[idx][keep], y[idx][keep], props["prominences"][keep], order[idx][keep], excluded
 
 
 def _secondary_prominence(res, d, lo=0.15, hi=0.45):
-    """Largest prominence [dB] of a T_d peak in the superharmonic band [lo, hi] (0 if none)."""
-    _, _, prom, _ = _peaks(res, d, lo, hi, prominence=0.0)
-    return float(prom.max()) if prom.size else 0.0
+    """Largest prominence [dB] of a T_d peak in the superharmonic band [lo, hi] (0 if none),
+    and the number of points of the band excluded as non-periodic or failed."""
+    _, _, prom, _, excluded = _peaks(res, d, lo, hi, prominence=0.0)
+    return (float(np.max(prom)) if prom.size else 0.0), excluded
+
+
+def _lateral_modes(system, dofs):
+    """Natural frequencies of the modes whose kinetic energy is mostly in ``dofs``
+    (e.g. ``(0, 4)`` for x-beta), from :func:`hslds.modes` at rest."""
+    from ...analysis.linear import modes
+
+    m = modes(system)
+    share = m.energy[list(dofs)].sum(axis=0)
+    return np.sort(m.frequencies[share > 0.5])
+
+
+def _harmonic_verdict(found, lateral_modes=None, tol=0.1):
+    """Verdict of "the secondary peaks are subharmonic" from the peaks ``found``
+    (direction, Omega, prominence, name, dominant order, period), see docs/reproduce.md.
+
+    "differs" needs, at every peak, a period-1 response (the period-1 stroboscopic map
+    closes) whose dominant line k Omega is an odd superharmonic (k = 3, 5, ...) and, if
+    ``lateral_modes`` is given, lies within ``tol`` (relative) of a lateral natural
+    frequency: the odd superharmonic resonance PHYSICS.md §3 expects.
+    """
+    if not found:
+        return "not reproduced", "undetermined: no secondary peak"
+    orders = np.array([f[4] for f in found])
+    periods = np.array([f[5] for f in found])
+    if np.all(np.isfinite(orders)) and np.all((orders > 0) & (orders < 1)):
+        return "reproduced", "subharmonic at every peak"
+    if np.any(periods != 1):
+        return "not reproduced", ("undetermined: the period-1 stroboscopic map does not close "
+                                  "at every peak")
+    odd = np.isfinite(orders) & (orders >= 3) & np.isclose(orders % 2, 1.0)
+    if not np.all(odd):
+        return "not reproduced", "neither subharmonic nor odd superharmonic at every peak"
+    if lateral_modes is None or len(lateral_modes) == 0:
+        return "differs", "period-1 odd superharmonic at every peak (PHYSICS.md §3)"
+    modes_ = np.asarray(lateral_modes, dtype=float)
+    line = orders * np.array([f[1] for f in found])
+    off = np.array([np.min(np.abs(v - modes_) / modes_) for v in line])
+    near = ", ".join(f"{v:.3f}" for v in line)
+    if np.all(off <= tol):
+        return "differs", (f"period-1 odd superharmonic at every peak, k Omega = {near} "
+                           f"within {100 * tol:g} % of a lateral mode "
+                           f"({', '.join(f'{v:.3f}' for v in modes_)}; PHYSICS.md §3)")
+    return "not reproduced", (f"odd superharmonic, but k Omega = {near} is more than "
+                              f"{100 * tol:g} % from every lateral mode")
+
+
+def _eccentric_text():
+    f = eccentric_excitation().force_magnitude
+    return f"eccentric, Eq. (15), (f_x, f_y, f_z) = ({f[0]:g}, {f[1]:g}, {f[2]:g})"
+
+
+def _damping_ratio(system):
+    """xi of a paper-unit system: the summed z damping of its isolators (each xi/8)."""
+    return float(np.sum(system.arrays[4][:, 2]))
 
 
 def _high_frequency_level(res, d, lo=2.5):
@@ -479,12 +606,14 @@ def fig06(l_hat=L_VALUES, *, protocol="rest", onset_protocols=ONSET_PROTOCOLS, o
     exc = vertical_excitation()
     onsets = np.full((len(protos), len(ls)), np.nan)
     brackets = np.full((len(protos), len(ls), 2), np.nan)
+    status = np.full((len(protos), len(ls)), "", dtype=object)
     extra_evals = 0
     for a, p in enumerate(protos):
         for b, lv in enumerate(ls):
-            on, br, ev = onset_frequency(standard_system(l_hat=lv), exc, by[(p, lv)])
+            on, br, ev, st = onset_frequency(standard_system(l_hat=lv), exc, by[(p, lv)])
             onsets[a, b] = on
             brackets[a, b] = br
+            status[a, b] = st
             extra_evals += ev
     percent = 100.0 * (onsets[:, -1:] - onsets) / onsets[:, -1:]
 
@@ -538,8 +667,9 @@ def fig06(l_hat=L_VALUES, *, protocol="rest", onset_protocols=ONSET_PROTOCOLS, o
 
     T = np.stack([np.stack([by[(p, lv)].db[:, 2] for lv in ls]) for p in protos])
     periodic = np.stack([np.stack([by[(p, lv)].periodic for lv in ls]) for p in protos])
-    params = {"l_hat": list(ls), "H_z": 1.0, "D_r": 0.5, "xi": 0.06,
-              "excitation": "vertical, Eq. (14), f_z = 0.01"}
+    params = {"l_hat": list(ls), "H_z": 1.0, "D_r": 0.5,
+              "xi": _damping_ratio(standard_system(l_hat=ls[-1], H_z=1.0, D_r=0.5)),
+              "excitation": f"vertical, Eq. (14), f_z = {exc.force_magnitude[2]:g}"}
     attrs = _provenance(res, protocol, solver, settings, params)
     attrs["onset_protocols"] = list(protos)
     attrs["onset_refinement_evaluations"] = extra_evals
@@ -551,6 +681,7 @@ def fig06(l_hat=L_VALUES, *, protocol="rest", onset_protocols=ONSET_PROTOCOLS, o
          "periodic": (("protocol", "l_hat", "omega"), periodic.astype(np.int8)),
          "onset": (("protocol", "l_hat"), onsets, {"long_name": "Omega at T_z = 0 dB"}),
          "onset_bracket": (("protocol", "l_hat", "bound"), brackets),
+         "onset_status": (("protocol", "l_hat"), status.astype(str)),
          "onset_percent": (("protocol", "l_hat"), percent,
                            {"units": "%", "long_name": "(Omega_4 - Omega_i) / Omega_4"}),
          "paper_onset_percent": ("l_hat", np.array([PAPER_ONSET_PERCENT.get(lv, np.nan)
@@ -559,57 +690,65 @@ def fig06(l_hat=L_VALUES, *, protocol="rest", onset_protocols=ONSET_PROTOCOLS, o
                 "bound": ["low", "high"]},
         attrs=attrs)
 
-    # --- claims
+    # --- claims (verdict rule: _verdict, docs/reproduce.md)
     claims = []
     for a, p in enumerate(protos):
         on = onsets[a]
-        mono = bool(np.all(np.diff(on) > 0))
+        mono = bool(np.all(np.isfinite(on)) and np.all(np.diff(on) > 0))
         claims.append(Claim(
             id=f"fig06.order.{p}",
             statement="The vibration isolation effect of the system in the z direction "
                       "increases with decreasing l_hat (Omega_1 < Omega_2 < Omega_3 < Omega_4).",
             paper="Omega_1 < Omega_2 < Omega_3 < Omega_4",
             ours=" < ".join(f"{x:.4g}" for x in on) if mono else ", ".join(
-                f"{x:.4g}" for x in on),
+                _fmt(x, 4) for x in on),
             verdict="reproduced" if mono else "not reproduced",
-            explanation="onsets strictly increasing with l_hat",
+            explanation="onsets finite and strictly increasing with l_hat",
             protocol=_proto_text(p, solver, settings, w)))
         for b, lv in enumerate(ls[:-1]):
             pp = PAPER_ONSET_PERCENT.get(lv)
             if pp is None:
                 continue
-            ours = percent[a, b]
-            diff = ours - pp
+            ours = float(percent[a, b])
             k_lz, _ = hslds_coefficients(lv)
-            lin = 100 * (math.sqrt(2) - math.sqrt(2 * k_lz)) / math.sqrt(2) if k_lz > 0 else None
             if lv == L_QZS:
-                why = ("QZS: the onset is a jump frequency; it depends on the initial "
-                       "conditions and sweep direction (PHYSICS.md §3: from rest about 77 %, "
-                       "sweep down about 78 %, sweep up about 68 %)")
+                expected = QZS_ONSET_EXPECTED.get(p)
+                tol_exp = QZS_ONSET_TOL
+                why = (f"QZS: the onset is a jump frequency that depends on the initial "
+                       f"conditions and sweep direction; expectation for protocol {p} from "
+                       "PHYSICS.md §3 (from rest about 77 %, sweep down about 78 %, sweep up "
+                       f"about 68 %): {_fmt(expected, 3)} %")
             else:
-                why = (f"nearly linear: onset close to sqrt(2 k_lz), i.e. {lin:.1f} % below "
-                       "the ELS; PHYSICS.md §3: the paper's value is about one point higher, "
-                       "most likely read off its plot")
+                expected = (100 * (math.sqrt(2) - math.sqrt(2 * k_lz)) / math.sqrt(2)
+                            if k_lz > 0 else None)
+                tol_exp = LINEAR_ONSET_TOL
+                why = (f"nearly linear: expectation sqrt(2 k_lz) = {math.sqrt(2 * k_lz):.4f}, "
+                       f"i.e. {_fmt(expected, 3)} % below the ELS (PHYSICS.md §3; the paper's "
+                       "value is about one point higher, most likely read off its plot)")
+            verdict, note = _verdict(ours, pp, PAPER_ONSET_TOL, expected, tol_exp)
             claims.append(Claim(
                 id=f"fig06.onset_l{lv:g}.{p}",
                 statement=f"(Omega_4 - Omega_i)/Omega_4 = {pp} % for l_hat = {lv:g}",
                 paper=f"{pp} %",
-                ours=f"{ours:.1f} % (Omega = {onsets[a, b]:.4f}, Omega_4 = {onsets[a, -1]:.4f})",
-                verdict="reproduced" if abs(diff) <= 0.5 else "differs",
-                explanation=why + "; tolerance 0.5 percentage points",
+                ours=(f"{_fmt(ours, 3)} % (Omega = {_fmt(onsets[a, b], 5)}, Omega_4 = "
+                      f"{_fmt(onsets[a, -1], 5)}); onset {status[a, b]}"),
+                verdict=verdict,
+                explanation=(f"{why}; {note}; tolerances {PAPER_ONSET_TOL:g} points to the "
+                             f"paper, {tol_exp:g} points to the expectation"),
                 protocol=_proto_text(p, solver, settings, w),
-                difference=f"{diff:+.1f} points"))
-        els = onsets[a, -1]
+                difference="" if not np.isfinite(ours) else f"{ours - pp:+.1f} points"))
+        els = float(onsets[a, -1])
+        verdict, note = _verdict(els, math.sqrt(2), 1e-3)
         claims.append(Claim(
             id=f"fig06.els_onset.{p}",
             statement="The ELS (l_hat = 1) starts to isolate at Omega_4 (linear theory: "
                       "sqrt(2) for any damping).",
             paper="Omega_4 = sqrt(2) = 1.41421 (linear theory; the paper plots it)",
-            ours=f"{els:.5f}",
-            verdict="reproduced" if abs(els - math.sqrt(2)) <= 1e-3 else "differs",
-            explanation="tolerance 1e-3",
+            ours=f"{_fmt(els, 6)}; onset {status[a, -1]}",
+            verdict=verdict,
+            explanation=f"tolerance 1e-3; {note}",
             protocol=_proto_text(p, solver, settings, w),
-            difference=f"{els - math.sqrt(2):+.1e}"))
+            difference="" if not np.isfinite(els) else f"{els - math.sqrt(2):+.1e}"))
     return FigureResult(6, "T_z for various l_hat (vertical excitation)", _CAPTIONS[6], fig,
                         data, claims, metadata=attrs, elapsed_s=time.perf_counter() - t0)
 
@@ -635,8 +774,9 @@ def _fig_hz(number, l_hat, H_z, D_r, protocol, omega, solver, tol_db, settings):
                        fontsize=7)
         fig.suptitle(f"Fig. {number}: {LHAT} = {l_hat:g}, D_r = {D_r:g}, eccentric "
                      f"excitation (Eq. 15), protocol {protocol}", fontsize=9)
-    params = {"l_hat": l_hat, "H_z": list(hz), "D_r": D_r, "xi": 0.06,
-              "excitation": "eccentric, Eq. (15)"}
+    params = {"l_hat": l_hat, "H_z": list(hz), "D_r": D_r,
+              "xi": _damping_ratio(standard_system(l_hat=l_hat, H_z=hz[0], D_r=D_r)),
+              "excitation": _eccentric_text()}
     attrs = _provenance(res, protocol, solver, settings, params)
     data = _dataset(res, "H_z", hz, _DIRS, attrs)
     claims = []
@@ -645,30 +785,34 @@ def _fig_hz(number, l_hat, H_z, D_r, protocol, omega, solver, tol_db, settings):
     if 1.0 in hz and len(hz) > 1:
         base = res[hz.index(1.0)]
         stats = [_diff_stats(r, base, 2) for r, h in zip(res, hz, strict=True) if h != 1.0]
-        med = max(s[0] for s in stats)
-        p90 = max(s[1] for s in stats)
-        mx = max(s[2] for s in stats)
+        verdict, text = _little_effect(stats)
         claims.append(Claim(
             id=f"fig{number:02d}.Hz_little_effect_Tz",
             statement="H_z has little effect on the vibration isolation performance of the "
                       "raft in the z direction.",
             paper="little effect on T_z",
-            ours=f"|T_z(H_z) - T_z(1)|: median {med:.2g} dB, 90th percentile {p90:.2g} dB, "
-                 f"max {mx:.2g} dB",
-            verdict="reproduced" if p90 <= 1.0 else "differs",
+            ours=f"|T_z(H_z) - T_z(1)|: {text}",
+            verdict=verdict,
             explanation="over the periodic points of both curves; reproduced if the 90th "
                         "percentile is <= 1 dB (the max sits at jumps or superharmonic peaks)",
             protocol=ptxt))
     # secondary peaks in T_x, T_y grow with H_z (nonlinear systems)
-    prom = {(h, d): _secondary_prominence(r, d) for r, h in zip(res, hz, strict=True)
-            for d in (0, 1)}
+    pe = {(h, d): _secondary_prominence(r, d) for r, h in zip(res, hz, strict=True)
+          for d in (0, 1)}
+    prom = {k: v[0] for k, v in pe.items()}
+    excluded = sum(v[1] for v in pe.values())
     grows = all(np.all(np.diff([prom[(h, d)] for h in sorted(hz)]) >= -0.05) for d in (0, 1))
     none_at_0 = all(prom[(min(hz), d)] < 0.5 for d in (0, 1)) if min(hz) == 0 else True
     top = max(hz)
     exist = any(prom[(top, d)] >= 1.0 for d in (0, 1))
     ours = "; ".join(f"H_z={h:g}: T_x {prom[(h, 0)]:.2f} dB, T_y {prom[(h, 1)]:.2f} dB"
                      for h in hz)
-    if l_hat < 0.75:
+    ours += (f" ({excluded} non-periodic or failed point(s) of 0.15 <= Omega <= 0.45 "
+             "excluded from the peak search)")
+    strong = l_hat < 0.75
+    paper_l = {7: L_QZS, 8: 0.8, 9: 0.9}[number]
+    extrapolated = not math.isclose(l_hat, paper_l, abs_tol=1e-9)
+    if strong:
         verdict = "reproduced" if (grows and none_at_0 and exist) else "not reproduced"
         expl = ("largest peak prominence of T_x, T_y in 0.15 <= Omega <= 0.45; reproduced "
                 "if < 0.5 dB at H_z = 0, >= 1 dB at the largest H_z and non-decreasing in "
@@ -677,13 +821,21 @@ def _fig_hz(number, l_hat, H_z, D_r, protocol, omega, solver, tol_db, settings):
                      "magnitudes increase with increasing H_z.")
         paper = "secondary peaks for H_z > 0, growing with H_z"
     else:
-        verdict = "reproduced" if prom[(top, 0)] < 1.0 and prom[(top, 1)] < 1.0 else "differs"
+        verdict = ("reproduced" if prom[(top, 0)] < 1.0 and prom[(top, 1)] < 1.0
+                   else "not reproduced")
         expl = ("weak nonlinearity: reproduced if no T_x, T_y peak in 0.15 <= Omega <= 0.45 "
                 "is more prominent than 1 dB")
         statement = ("Secondary peaks do not appear (or are weak) for weakly nonlinear "
                      "systems (l_hat = 0.8, 0.9).")
         paper = "no (or weak) secondary peaks"
-    claims.append(Claim(id=f"fig{number:02d}.secondary_peaks", statement=statement,
+    cid = f"fig{number:02d}.secondary_peaks"
+    if extrapolated:
+        cid += ".extrapolated"
+        statement = (f"[extrapolated (not the paper's parameters): l_hat = {l_hat:g}, the "
+                     f"paper's Fig. {number} has {paper_l:g}] " + statement)
+        expl += ("; extrapolated (not the paper's parameters): the paper's statement is "
+                 f"applied to l_hat = {l_hat:g} by the rule l_hat < 0.75 = strongly nonlinear")
+    claims.append(Claim(id=cid, statement=statement,
                         paper=paper, ours=ours, verdict=verdict, explanation=expl,
                         protocol=ptxt))
     # high-frequency isolation in x, y improves with decreasing H_z
@@ -748,100 +900,136 @@ def _fig_l(number, l_hat, H_z, D_r, protocol, omega, solver, tol_db, settings):
                        fontsize=7)
         fig.suptitle(f"Fig. {number}: H_z = {H_z:g}, D_r = {D_r:g}, eccentric excitation "
                      f"(Eq. 15), protocol {protocol}", fontsize=9)
-    params = {"l_hat": list(ls), "H_z": H_z, "D_r": D_r, "xi": 0.06,
-              "excitation": "eccentric, Eq. (15)"}
+    params = {"l_hat": list(ls), "H_z": H_z, "D_r": D_r,
+              "xi": _damping_ratio(standard_system(l_hat=ls[0], H_z=H_z, D_r=D_r)),
+              "excitation": _eccentric_text()}
     attrs = _provenance(res, protocol, solver, settings, params)
     data = _dataset(res, "l_hat", ls, ("x", "y"), attrs)
     ptxt = _proto_text(protocol, solver, settings, w)
     claims = []
     if H_z == 0 and 1.0 in ls:
         base = res[ls.index(1.0)]
-        mx = 0.0
+        diffs, skipped = [], 0
         for r in res:
-            m = ~r.failed & ~base.failed
             for d in (0, 1):
-                mx = max(mx, float(np.nanmax(np.abs(r.db[m, d] - base.db[m, d]))))
+                m = ~r.failed & ~base.failed & np.isfinite(r.db[:, d]) & np.isfinite(
+                    base.db[:, d])
+                skipped += int(np.sum(~m))
+                diffs.append(np.abs(r.db[m, d] - base.db[m, d]))
+        diffs = np.concatenate(diffs)
+        if diffs.size:
+            mx = float(np.max(diffs))
+            ours = (f"max |T(l_hat) - T(ELS)| = {mx:.2g} dB over x, y and {diffs.size} "
+                    f"point pairs ({skipped} failed or non-finite left out)")
+            verdict = "reproduced" if mx <= 0.05 else "not reproduced"
+        else:
+            ours, verdict = "not reproduced (no finite data)", "not reproduced"
         claims.append(Claim(
             id=f"fig{number:02d}.no_effect_of_l",
             statement="With H_z = 0 the degree of nonlinearity has no effect on the response "
                       "of the raft in the x and y directions.",
             paper="T_x, T_y identical for all l_hat",
-            ours=f"max |T(l_hat) - T(ELS)| = {mx:.2g} dB over x, y and the grid",
-            verdict="reproduced" if mx <= 0.05 else "not reproduced",
+            ours=ours, verdict=verdict,
             explanation="with a_z = 0 the x and y equations of Eq. (11) do not involve z, "
                         "alpha, beta (PHYSICS.md §1: k_lx = k_ly = 1 for every l_hat); "
                         "tolerance 0.05 dB (5 x tol_db)",
             protocol=ptxt))
     if H_z > 0 and 1.0 in ls:
         els = res[ls.index(1.0)]
-        px = _peaks(els, 0, 0.5, 2.5, prominence=1.0)[0]
-        py = _peaks(els, 1, 0.5, 2.5, prominence=1.0)[0]
+        els_sys = standard_system(l_hat=1.0, H_z=H_z, D_r=D_r)
+        xb = _lateral_modes(els_sys, (0, 4))  # x-beta
+        ya = _lateral_modes(els_sys, (1, 3))  # y-alpha
+        px, _, _, _, ex_x = _peaks(els, 0, 0.5, 2.5, prominence=1.0)
+        py, _, _, _, ex_y = _peaks(els, 1, 0.5, 2.5, prominence=1.0)
         nx, ny = len(px), len(py)
+        # "differs": one merged peak, inside the x-beta pair widened by the tolerance
+        merged = (nx == 1 and xb.size == 2
+                  and xb[0] * (1 - MODE_PEAK_TOL) <= px[0] <= xb[1] * (1 + MODE_PEAK_TOL))
+        verdict = "reproduced" if nx == 2 else "differs" if merged else "not reproduced"
         claims.append(Claim(
             id=f"fig{number:02d}.els_two_peaks_Tx",
             statement="The ELS (l_hat = 1.0) yields two strong peaks in the T_x spectrum.",
             paper="two peaks in T_x",
-            ours=f"{nx} peak(s) in T_x (Ω = {', '.join(f'{v:.3f}' for v in px)})",
-            verdict="reproduced" if nx == 2 else "not reproduced",
-            explanation="peaks with prominence >= 1 dB in 0.5 <= Omega <= 2.5; PHYSICS.md §3: "
-                        "with unit inertia the two x-beta modes (about 0.97 and 1.04) merge "
-                        "into one peak",
+            ours=(f"{nx} peak(s) in T_x (Ω = {', '.join(f'{v:.3f}' for v in px)}); x-beta "
+                  f"modes (hslds.modes) at {', '.join(f'{v:.3f}' for v in xb)}; {ex_x} "
+                  "non-periodic or failed point(s) excluded"),
+            verdict=verdict,
+            explanation="peaks with prominence >= 1 dB in 0.5 <= Omega <= 2.5 on periodic "
+                        "points; PHYSICS.md §3: with unit inertia the two x-beta modes (here "
+                        f"{', '.join(f'{v:.3f}' for v in xb)}) merge into one peak; differs if "
+                        "exactly one peak lies between them (widened by "
+                        f"{100 * MODE_PEAK_TOL:g} %)",
             protocol=ptxt))
         claims.append(Claim(
             id=f"fig{number:02d}.els_two_peaks_Ty",
             statement="The ELS (l_hat = 1.0) yields two strong peaks in the T_y spectrum.",
             paper="two peaks in T_y",
-            ours=f"{ny} peak(s) in T_y (Ω = {', '.join(f'{v:.3f}' for v in py)})",
+            ours=(f"{ny} peak(s) in T_y (Ω = {', '.join(f'{v:.3f}' for v in py)}); {ex_y} "
+                  "non-periodic or failed point(s) excluded"),
             verdict="reproduced" if ny == 2 else "not reproduced",
-            explanation="peaks with prominence >= 1 dB in 0.5 <= Omega <= 2.5: the y-alpha "
-                        "pair (about 1.0 and 1.9)",
+            explanation="peaks with prominence >= 1 dB in 0.5 <= Omega <= 2.5 on periodic "
+                        "points: the y-alpha pair (hslds.modes: "
+                        f"{', '.join(f'{v:.3f}' for v in ya)})",
             protocol=ptxt))
     if H_z > 0 and L_QZS in ls:
         q = res[ls.index(L_QZS)]
-        found = []
+        found, excl = [], 0
         for d in (0, 1):
-            pw, py, pp, pi = _peaks(q, d, 0.1, 0.6, prominence=1.0)
+            pw, _, pp, pi, ex = _peaks(q, d, 0.1, 0.6, prominence=1.0)
+            excl += ex
+            order, names = q.dominant_harmonic(_DIRS[d])
             for w_, p_, i_ in zip(pw, pp, pi, strict=True):
-                order, names = q.dominant_harmonic(_DIRS[d])
-                found.append((d, float(w_), float(p_), names[int(i_)], float(order[int(i_)])))
-        desc = "; ".join(f"T_{_DIRS[d]} at Ω={w_:.3f} (+{p_:.1f} dB): {n}"
-                         for d, w_, p_, n, _ in found) or "none"
+                found.append((d, float(w_), float(p_), names[int(i_)], float(order[int(i_)]),
+                              int(q.period[int(i_)])))
+        desc = "; ".join(f"T_{_DIRS[d]} at Ω={w_:.3f} (+{p_:.1f} dB): {n}, period {k}"
+                         for d, w_, p_, n, _, k in found) or "none"
+        desc += f" ({excl} non-periodic or failed point(s) of 0.1 <= Omega <= 0.6 excluded)"
         claims.append(Claim(
             id=f"fig{number:02d}.qzs_secondary_peaks",
             statement="The strongly nonlinear QZS system (l_hat = 0.667) generates secondary "
                       "peaks at frequencies below the primary peak.",
             paper="secondary peaks below the primary peak", ours=desc,
             verdict="reproduced" if found else "not reproduced",
-            explanation="T_x, T_y peaks with prominence >= 1 dB in 0.1 <= Omega <= 0.6",
+            explanation="T_x, T_y peaks with prominence >= 1 dB in 0.1 <= Omega <= 0.6, on "
+                        "periodic points only",
             protocol=ptxt))
-        sub = [f for f in found if f[4] < 1 and f[4] > 0]
-        sup = [f for f in found if f[4] > 1]
+        lat = _lateral_modes(standard_system(l_hat=L_QZS, H_z=H_z, D_r=D_r), (0, 1, 3, 4))
+        verdict, why = _harmonic_verdict(found, lat)
         claims.append(Claim(
             id=f"fig{number:02d}.qzs_subharmonic",
             statement="These secondary peaks arise from subharmonic solutions with large "
                       "magnitudes in the x and y directions.",
             paper="subharmonic",
             ours=("dominant transmitted-force line at the peaks: "
-                  + ", ".join(f"{n} (Ω={w_:.3f})" for _, w_, _, n, _ in found)) if found else
-                 "no secondary peak",
-            verdict="reproduced" if sub and not sup else "not reproduced",
-            explanation="PHYSICS.md §3: the peaks sit near Omega = 1/3, 1/5, 1/7 and their "
-                        "power is at 3 Omega, 5 Omega: odd superharmonic resonances of the "
-                        "x/y modes driven through the a_z coupling, not subharmonics",
+                  + ", ".join(f"{n} (Ω={w_:.3f}, period {k})" for _, w_, _, n, _, k in found)
+                  + f"; {why}") if found else "no secondary peak: not reproduced (undetermined)",
+            verdict=verdict,
+            explanation="reproduced if every peak's dominant line is subharmonic (order < 1); "
+                        "differs if every peak is a period-1 response (the period-1 "
+                        "stroboscopic map closes) whose dominant line is an odd superharmonic "
+                        "(3 Omega, 5 Omega, ...), the expectation of PHYSICS.md §3 (odd "
+                        "superharmonic resonances of the x/y modes driven through the a_z "
+                        "coupling); not reproduced otherwise, and undetermined if a peak's "
+                        "period-1 map does not close",
             protocol=ptxt))
         weak = [lv for lv in ls if 0.75 <= lv < 1.0]
         if weak:
-            proms = {lv: max(_secondary_prominence(res[ls.index(lv)], d) for d in (0, 1))
-                     for lv in weak}
+            pe = {lv: [_secondary_prominence(res[ls.index(lv)], d) for d in (0, 1)]
+                  for lv in weak}
+            proms = {lv: max(v[0] for v in vals) for lv, vals in pe.items()}
+            excl = sum(v[1] for vals in pe.values() for v in vals)
             claims.append(Claim(
                 id=f"fig{number:02d}.weak_no_secondary",
                 statement="These secondary peaks do not appear for weakly nonlinear systems "
                           "(l_hat = 0.8 and 0.9).",
                 paper="no secondary peaks for l_hat = 0.8, 0.9",
                 ours="; ".join(f"l_hat={lv:g}: largest peak prominence {p:.2f} dB"
-                               for lv, p in proms.items()),
-                verdict="reproduced" if all(p < 1.0 for p in proms.values()) else "differs",
-                explanation="peak prominence in 0.15 <= Omega <= 0.45; reproduced if < 1 dB",
+                               for lv, p in proms.items())
+                     + f" ({excl} non-periodic or failed point(s) excluded)",
+                verdict="reproduced" if all(p < 1.0 for p in proms.values())
+                else "not reproduced",
+                explanation="peak prominence in 0.15 <= Omega <= 0.45 on periodic points; "
+                            "reproduced if < 1 dB",
                 protocol=ptxt))
     notes = _nonperiodic_note(res, labels)
     if notes:
@@ -884,8 +1072,9 @@ def _fig_dr(number, l_hat, D_r, H_z, protocol, omega, solver, tol_db, settings):
                        fontsize=7)
         fig.suptitle(f"Fig. {number}: {LHAT} = {l_hat:g}, H_z = {H_z:g}, eccentric "
                      f"excitation (Eq. 15), protocol {protocol}", fontsize=9)
-    params = {"l_hat": l_hat, "H_z": H_z, "D_r": list(drs), "xi": 0.06,
-              "excitation": "eccentric, Eq. (15)"}
+    params = {"l_hat": l_hat, "H_z": H_z, "D_r": list(drs),
+              "xi": _damping_ratio(standard_system(l_hat=l_hat, H_z=H_z, D_r=drs[0])),
+              "excitation": _eccentric_text()}
     attrs = _provenance(res, protocol, solver, settings, params)
     data = _dataset(res, "D_r", drs, _DIRS, attrs)
     ptxt = _proto_text(protocol, solver, settings, w)
@@ -895,17 +1084,14 @@ def _fig_dr(number, l_hat, D_r, H_z, protocol, omega, solver, tol_db, settings):
         for d in range(3):
             stats = [_diff_stats(r, base, d) for r, dr in zip(res, drs, strict=True)
                      if dr != 0.5]
-            med = max(s[0] for s in stats)
-            p90 = max(s[1] for s in stats)
-            mx = max(s[2] for s in stats)
+            verdict, text = _little_effect(stats)
             claims.append(Claim(
                 id=f"fig{number:02d}.Dr_little_effect_T{_DIRS[d]}",
                 statement=f"D_r has little effect on the vibration isolation performance in "
                           f"the {_DIRS[d]} direction.",
                 paper=f"little effect on T_{_DIRS[d]}",
-                ours=f"|T_{_DIRS[d]}(D_r) - T_{_DIRS[d]}(0.5)|: median {med:.2g} dB, 90th "
-                     f"percentile {p90:.2g} dB, max {mx:.2g} dB",
-                verdict="reproduced" if p90 <= 1.0 else "differs",
+                ours=f"|T_{_DIRS[d]}(D_r) - T_{_DIRS[d]}(0.5)|: {text}",
+                verdict=verdict,
                 explanation="over the periodic points of both curves; reproduced if the 90th "
                             "percentile is <= 1 dB",
                 protocol=ptxt))

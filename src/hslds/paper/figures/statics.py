@@ -53,6 +53,17 @@ CAPTIONS = {
 
 MODEL_LABEL = {"paper": "paper's reduced model (Eq. 3/4, load share 4/2)",
                "full": "full 8-isolator raft (hslds.static_equilibrium)"}
+#: the paper's loads in Figs. 2-3
+PAPER_LOADS = (1.0, 10.0)
+#: Fig. 4: the paper's "about 12 % / 30 %" read to +-0.5 points (an integer percentage)
+RATIO_TOL = 0.005
+#: PHYSICS.md §2: angles [deg] where the printed models reach 12 % (roll) and 30 % (pitch)
+RATIO_EXPECTED_ANGLE = {"roll": 97.0, "pitch": 61.0}
+#: tolerance [deg] of our angle to PHYSICS.md's (stated as "near")
+RATIO_ANGLE_TOL = 1.0
+#: Fig. 4 "little different from l = 0.667": |z(0.9) - z(0.667)| at most this fraction of
+#: |z(0.9) - z(ELS)| ("much less than the ELS")
+LITTLE_DIFFERENT = 0.25
 COMPONENTS = {"roll": ("x", "z", "beta"), "pitch": ("y", "z", "alpha")}
 INDEX = {"x": 0, "y": 1, "z": 2, "alpha": 3, "beta": 4, "gamma": 5}
 SYMBOL = {"x": "x", "y": "y", "z": "z", "alpha": r"$\alpha$", "beta": r"$\beta$"}
@@ -90,6 +101,10 @@ def _crossings(ang, diff):
 
 def _fmt_angles(v):
     return ", ".join(f"{a:.1f}" for a in v) + " deg" if v else "none"
+
+
+def _fmt_angle(a):
+    return f"{a:.1f} deg" if np.isfinite(a) else "not reached below 179 deg"
 
 
 def _provenance(**kw):
@@ -160,7 +175,7 @@ def _two_system_figure(number, motion, angles, G, l_hslds, H_z, D_r):
             ours=f"largest |{lat}_HSLDS - {lat}_ELS| = {100 * dev:.2f} % of the largest |{lat}_ELS|"
                  f"; pointwise within 1 % above "
                  + ", ".join(f"{a:.1f} deg (G={g:g})" for a, g in zip(above, G, strict=True)),
-            verdict="reproduced" if dev <= 0.01 else "differs",
+            verdict="reproduced" if dev <= 0.01 else "not reproduced",
             explanation=(f"{lat} = n F / k_l + a_z * rotation: only the small a_z coupling sees "
                          "the z nonlinearity. Pointwise the relative gap is large at small "
                          "angles, where the soft QZS rotation is large and the lateral response "
@@ -171,55 +186,81 @@ def _two_system_figure(number, motion, angles, G, l_hslds, H_z, D_r):
             dz = arr["z"][m, g, 0] - arr["z"][m, g, 1]
             cr = _crossings(ang, dz)
             end_ratio = arr["z"][m, g, 0, -1] / arr["z"][m, g, 1, -1]
+            # the paper's loads are G = 1 and 10; others get the claim of the nearer
+            # regime, labelled as an extrapolation
+            extra = "" if GG in PAPER_LOADS else (
+                f"[extrapolated (not the paper's parameters): G = {GG:g}, the paper's loads "
+                "are 1 and 10] ")
+            xid = "" if GG in PAPER_LOADS else ".extrapolated"
             if GG >= 5:
                 below_from = cr[-1] if cr else (ang[1] if dz[-1] < 0 else float("nan"))
                 ok = dz[-1] < 0 and np.isfinite(below_from)
                 # gap growing beyond the last crossing
                 tail = ang >= (below_from if np.isfinite(below_from) else ang[-1])
                 grows = bool(np.all(np.diff(-dz[tail]) >= -1e-12)) if tail.sum() > 1 else False
+                # the reduced model's crossing: the expectation for the full raft's
+                dz0 = arr["z"][0, g, 0] - arr["z"][0, g, 1]
+                cr0 = _crossings(ang, dz0)
+                paper_from = cr0[-1] if cr0 else float("nan")
+                if ok and grows and below_from < 30:
+                    verdict = "reproduced"
+                elif (ok and grows and model == "full" and np.isfinite(paper_from)
+                      and below_from > paper_from):
+                    verdict = "differs"
+                else:
+                    verdict = "not reproduced"
                 claims.append(Claim(
-                    id=f"fig{number:02d}.z_hslds_below_els_G{GG:g}{tag}",
-                    statement=pre + f"G = {GG:g}: the z response of the HSLDS-FRVIS is nearly "
+                    id=f"fig{number:02d}.z_hslds_below_els_G{GG:g}{tag}{xid}",
+                    statement=pre + extra + f"G = {GG:g}: the z response of the HSLDS-FRVIS is nearly "
                                     "always less than or equal to that of the ELS, and the gap "
                                     "grows with the angle",
                     paper="z_HSLDS <= z_ELS (nearly always), gap increasing",
                     ours=f"z_HSLDS < z_ELS above {below_from:.1f} deg (sign changes at "
                          f"{_fmt_angles(cr)}); gap {'grows monotonically' if grows else 'not monotone'}"
                          f" beyond; z_HSLDS/z_ELS = {end_ratio:.3f} at {ang[-1]:g} deg",
-                    verdict="reproduced" if (ok and grows and below_from < 30) else (
-                        "differs" if ok else "not reproduced"),
+                    verdict=verdict,
                     explanation="reproduced if z_HSLDS < z_ELS beyond an angle below 30 deg with "
-                                "a growing gap; the full raft carries a quarter (roll) or half "
-                                "(pitch) of the reduced model's isolator load, so its crossing "
-                                "lies at larger angles (PHYSICS.md section 2)",
+                                "a growing gap; differs (full raft only) if it holds beyond a "
+                                "larger angle than the reduced model's crossing "
+                                f"({_fmt_angles([paper_from])}): the full raft carries a "
+                                "quarter (roll) or half (pitch) of the reduced model's isolator "
+                                "load, so its crossing lies at larger angles (PHYSICS.md "
+                                "section 2)",
                     protocol=f"sign of z_HSLDS - z_ELS on the {ang.size}-point grid",
                 ))
             else:
                 if motion == "roll":
                     ok = bool(cr) and dz[-1] < 0 and len(cr) == 1
                     claims.append(Claim(
-                        id=f"fig{number:02d}.z_G{GG:g}{tag}",
-                        statement=pre + f"G = {GG:g}: the z response of the HSLDS-FRVIS is "
+                        id=f"fig{number:02d}.z_G{GG:g}{tag}{xid}",
+                        statement=pre + extra + f"G = {GG:g}: the z response of the HSLDS-FRVIS is "
                                         "generally greater than that of the ELS, and less only "
                                         "at relatively large angles",
                         paper="z_HSLDS > z_ELS except at large rho",
                         ours=f"z_HSLDS > z_ELS up to {_fmt_angles(cr)}, below beyond",
-                        verdict="reproduced" if ok else "differs",
+                        verdict="reproduced" if ok else "not reproduced",
                         explanation="one sign change from above to below within the range",
                         protocol=f"sign of z_HSLDS - z_ELS on the {ang.size}-point grid",
                     ))
                 else:
                     always = bool(np.all(dz[ang > 0] > 0))
+                    # "differs": the statement holds on a shorter range, [0, first crossing)
+                    # (the paper's range is not stated, PHYSICS.md section 2)
+                    shorter = bool(cr) and bool(np.all(dz[(ang > 0) & (ang < cr[0])] > 0))
                     claims.append(Claim(
-                        id=f"fig{number:02d}.z_G{GG:g}{tag}",
-                        statement=pre + f"G = {GG:g}, pitching: the z response of the "
+                        id=f"fig{number:02d}.z_G{GG:g}{tag}{xid}",
+                        statement=pre + extra + f"G = {GG:g}, pitching: the z response of the "
                                         "HSLDS-FRVIS is always greater than that of the ELS",
                         paper="z_HSLDS > z_ELS for all phi",
                         ours=("z_HSLDS > z_ELS over the whole range" if always else
                               f"z_HSLDS > z_ELS only up to {_fmt_angles(cr)}; below beyond"),
-                        verdict="reproduced" if always else "differs",
-                        explanation=("holds within the paper's (unstated) range only if it "
-                                     f"ends below {cr[0]:.1f} deg" if cr else ""),
+                        verdict="reproduced" if always else (
+                            "differs" if shorter else "not reproduced"),
+                        explanation=("the paper's angle range is not stated (PHYSICS.md "
+                                     "section 2); differs if z_HSLDS > z_ELS on every angle "
+                                     "before the first sign change: holds within the "
+                                     f"paper's range only if it ends below {cr[0]:.1f} deg"
+                                     if cr else "z_HSLDS > z_ELS at every angle > 0"),
                         protocol=f"sign of z_HSLDS - z_ELS on the {ang.size}-point grid",
                     ))
 
@@ -391,6 +432,29 @@ def fig04(angles=None, G=10.0, l_hats=(0.667, 0.8, 0.9, 1.0), H_z=1.0, D_r=0.5,
             tgt = targets[motion]
             a = reach[(model, motion)]
             e = end[(model, motion)]
+            expected = RATIO_EXPECTED_ANGLE[motion] if model == "paper" else None
+            if np.isfinite(e) and abs(e - tgt) <= RATIO_TOL:
+                verdict = "reproduced"
+                note = (f"{100 * e:.1f} % at {ang[-1]:g} deg is within {100 * RATIO_TOL:g} "
+                        "points of the paper's")
+            elif (expected is not None and np.isfinite(a)
+                  and abs(a - expected) <= RATIO_ANGLE_TOL):
+                verdict = "differs"
+                note = (f"off the paper's by more than {100 * RATIO_TOL:g} points at "
+                        f"{ang[-1]:g} deg; the angle where {100 * tgt:.0f} % is reached, "
+                        f"{a:.1f} deg, agrees within {RATIO_ANGLE_TOL:g} deg with PHYSICS.md "
+                        f"section 2 (near {expected:g} deg): the roll ratio reaches 12 % at "
+                        f"{reach[(model, 'roll')]:.1f} deg, the pitch ratio 30 % at "
+                        f"{reach[(model, 'pitch')]:.1f} deg, so no single angle range gives "
+                        "both")
+            else:
+                verdict = "not reproduced"
+                note = (f"off the paper's by more than {100 * RATIO_TOL:g} points at "
+                        f"{ang[-1]:g} deg, and "
+                        + (f"the {100 * tgt:.0f} % angle ({_fmt_angle(a)}) is more than "
+                           f"{RATIO_ANGLE_TOL:g} deg from PHYSICS.md section 2's "
+                           f"{expected:g} deg" if expected is not None else
+                           "PHYSICS.md gives no expectation for the full 8-isolator raft"))
             claims.append(Claim(
                 id=f"fig04.{motion}_ratio_{int(round(100 * tgt))}pct{tag}",
                 statement=pre + f"the z response for l = {l_compare:g} at the maximum "
@@ -400,27 +464,39 @@ def fig04(angles=None, G=10.0, l_hats=(0.667, 0.8, 0.9, 1.0), H_z=1.0, D_r=0.5,
                 ours=(f"{100 * tgt:.0f} % reached at {fmt(a)}; {100 * e:.1f} % at {ang[-1]:g} deg"
                       if np.isfinite(a) else f"never reaches {100 * tgt:.0f} % below 179 deg; "
                       f"{100 * e:.1f} % at {ang[-1]:g} deg"),
-                verdict="differs",
-                explanation="the paper's angle range is not stated; PHYSICS.md section 2: the roll "
-                            "ratio reaches 12 % near 97 deg, the pitch ratio 30 % near 61 deg, so "
-                            "no single range gives both",
+                verdict=verdict,
+                explanation="the paper's angle range is not stated; " + note,
                 protocol="Brent root of z(l)/z(ELS) - target in angle, reduced-model closed "
                          "forms with the model's load share",
                 difference=f"{100 * (e - tgt):+.1f} points at {ang[-1]:g} deg",
             ))
         m = models.index(model)
-        r09 = np.nanmax(ratio[m, :, jc, -1])
-        r_q = ratio[m, :, l_hats.index(min(l_hats)), -1]
+        jq = l_hats.index(min(l_hats))
+        r09 = ratio[m, :, jc, -1]
+        r_q = ratio[m, :, jq, -1]
+        gap_q = np.abs(r09 - r_q)       # to the minimum (l = min(l_hats)), in z_ELS units
+        gap_e = np.abs(1.0 - r09)       # to the ELS
+        finite = bool(np.all(np.isfinite(gap_q)) and np.all(np.isfinite(gap_e)))
+        much_less = finite and bool(np.all(r09 < 0.5))
+        little = finite and bool(np.all(gap_q <= LITTLE_DIFFERENT * gap_e))
         claims.append(Claim(
             id=f"fig04.slight_nonlinearity{tag}",
             statement=pre + f"the response for l = {l_compare:g} is little different from the "
-                            "minimum at l = 0.667 and much less than that of the ELS",
-            paper="z(0.9) close to z(0.667), much less than z(ELS)",
+                            f"minimum at l = {min(l_hats):g} and much less than that of the ELS",
+            paper=f"z({l_compare:g}) close to z({min(l_hats):g}), much less than z(ELS)",
             ours=(f"at {ang[-1]:g} deg z/z_ELS = " + ", ".join(
-                f"{mo} {100 * ratio[m, k, jc, -1]:.1f} % (l={l_compare:g}) vs "
-                f"{100 * r_q[k]:.1f} % (l={min(l_hats):g})" for k, mo in enumerate(motions))),
-            verdict="reproduced" if r09 < 0.5 else "differs",
-            explanation="reproduced if z(l=0.9) < 50 % of z(ELS) at the largest angle",
+                f"{mo} {100 * r09[k]:.1f} % (l={l_compare:g}) vs "
+                f"{100 * r_q[k]:.1f} % (l={min(l_hats):g})" for k, mo in enumerate(motions))
+                + "; |z(l) - z(l_min)| / |z(l) - z_ELS| = " + ", ".join(
+                f"{mo} {gap_q[k] / gap_e[k]:.2f}" for k, mo in enumerate(motions))),
+            verdict="reproduced" if (much_less and little) else "not reproduced",
+            explanation=(f"at the largest angle, both motions: much less than the ELS if "
+                         f"z(l={l_compare:g}) < 50 % of z(ELS); little different from "
+                         f"l = {min(l_hats):g} if |z({l_compare:g}) - z({min(l_hats):g})| <= "
+                         f"{LITTLE_DIFFERENT:g} |z({l_compare:g}) - z(ELS)|; "
+                         + ("both hold" if much_less and little else
+                            ("'much less' fails; " if not much_less else "")
+                            + ("'little different' fails" if not little else ""))),
             protocol=f"{ang.size}-point grid",
         ))
 
@@ -540,7 +616,7 @@ def fig05(angles=None, G=10.0, H_z=(0.0, 0.5, 1.0), l_hslds=0.667, D_r=0.5) -> F
             id=f"fig05.hz_no_effect_els_z{tag}",
             statement=pre + "H_z has no effect on the z response of the ELS",
             paper="no effect", ours=f"largest change {dz:.1e} of the full scale",
-            verdict="reproduced" if dz <= 1e-12 else "differs",
+            verdict="reproduced" if dz <= 1e-12 else "not reproduced",
             explanation="z_ELS = n F_z (Eq. 7) does not contain a_z; tolerance 1e-12 (round-off)",
             protocol=f"H_z = {', '.join(f'{v:g}' for v in H)}",
         ))
@@ -560,18 +636,34 @@ def fig05(angles=None, G=10.0, H_z=(0.0, 0.5, 1.0), l_hslds=0.667, D_r=0.5) -> F
         spread_H = float(np.max(np.ptp(x[m, 0][:, big], axis=0) / np.max(np.abs(x[m, 0]))))
         spread_E = float(np.max(np.ptp(x[m, 1][:, big], axis=0) / np.max(np.abs(x[m, 1]))))
         zspread_H = float(np.max(np.ptp(zz[m, 0], axis=0)) / np.max(np.abs(zz[m, 0])))
+        zspread_E = float(np.max(np.ptp(zz[m, 1], axis=0)) / np.max(np.abs(zz[m, 1])))
+        x_holds = spread_H < spread_E
+        if x_holds and zspread_H < 0.01:
+            verdict = "reproduced"
+            expl = ("holds for x at large angles and for z (HSLDS z spread < 1 % of full "
+                    "scale)")
+        elif x_holds and zspread_E <= 1e-12:
+            verdict = "differs"
+            expl = ("holds for x at large angles (the stiffened QZS rotation is small, so "
+                    "a_z beta is small); not for z, as expected: the QZS split of Eq. 5 "
+                    "depends on a_z F_x, while the ELS z = n F_z (Eq. 7) does not depend on "
+                    f"H_z (checked: ELS z spread {zspread_E:.1e} <= 1e-12)")
+        else:
+            verdict = "not reproduced"
+            expl = ("the HSLDS x spread over H_z is not smaller than the ELS's at large "
+                    "angles" if not x_holds else
+                    f"the ELS z changes with H_z ({zspread_E:.1e}), against Eq. (7)")
+        expl += "; tolerance: HSLDS z spread < 1 % of full scale for 'little effect'"
         claims.append(Claim(
             id=f"fig05.hz_little_effect_hslds{tag}",
             statement=pre + "different installation positions have relatively little effect on "
                             "the displacement response of the HSLDS-FRVIS compared to the ELS",
             paper="H_z matters less for the HSLDS than for the ELS",
             ours=(f"x spread over H_z at angles >= {big_from:g} deg: HSLDS {100 * spread_H:.2f} %, ELS "
-                  f"{100 * spread_E:.2f} % of full scale; but the HSLDS z changes with H_z by up "
-                  f"to {100 * zspread_H:.1f} % of full scale, the ELS z not at all"),
-            verdict="reproduced" if spread_H < spread_E and zspread_H < 0.01 else "differs",
-            explanation="true for x at large angles (the stiffened QZS rotation is small, so "
-                        "a_z beta is small); not for z: the QZS split of Eq. 5 depends on "
-                        "a_z F_x, the ELS z does not",
+                  f"{100 * spread_E:.2f} % of full scale; z spread over H_z: HSLDS "
+                  f"{100 * zspread_H:.1f} %, ELS {zspread_E:.1e} of full scale"),
+            verdict=verdict,
+            explanation=expl,
             protocol="spread = max over angles of (max - min over H_z) / max |response|",
         ))
 
