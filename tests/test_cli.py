@@ -426,6 +426,12 @@ def test_statics_matches_the_els_closed_form(configs):
     assert len(fz) == 8 and sum(fz) == pytest.approx(Fz, rel=1e-9)
     table = run(["statics", configs["els"], "--load", f"{Fx},0,{Fz},0,0,0"]).stdout
     assert "status: converged" in table and "u_z [l_c]" in table
+    # units from the system: the paper's for this file, SI for the box
+    assert doc["load_units"] == "8 k_z l_c (forces), 8 k_z l_c^2 (moments)"
+    si = json.loads(run(["statics", configs["box"], "--load", "0,0,-10,0,0,0", "-F",
+                         "json"]).stdout)
+    assert si["load_units"] == "N (forces), N m (moments)"
+    assert {r["unit"] for r in si["rows"] if r["quantity"].startswith("q.")} == {"m", "rad"}
     line = one_error_line(run(["statics", configs["els"]]))
     assert "'--load' is missing" in line
 
@@ -568,3 +574,43 @@ def test_check_margins_match_the_els_closed_form(configs):
     assert "DNV Rules for Ships, Pt 4 Ch 1 Sec 3" in table and "min margin" in table
     line = one_error_line(run(["check", configs["els"], "--rules", "ABS"]))
     assert "'rules' = 'ABS'" in line and "'LR'" in line
+
+
+def test_transmissibility_rows_round_non_periodic_points_to_their_spread():
+    # "never false precision" (COMMON standards): at a non-periodic point T changes by
+    # `spread` between RMS windows, so it gets no digit below the spread's leading one
+    from types import SimpleNamespace
+
+    from hslds.cli import _transmissibility_rows
+
+    nan = float("nan")
+    result = SimpleNamespace(
+        omega=np.array([0.5, 1.0, 1.5, 2.0, 2.5]),
+        db=np.array([[nan, nan, -3.14159], [1.23456, nan, -7.87654], [nan, nan, 12.3456],
+                     [nan, nan, 5.55555], [nan, nan, -17.777]]),
+        spread_db=np.array([[nan, nan, 0.002], [0.003, nan, 0.48], [nan, nan, 3.2],
+                            [nan, nan, 27.0], [nan, nan, nan]]),
+        periodic=np.array([True, False, False, False, False]),
+        period=np.array([1, 0, 0, 0, 0]),
+        status=["converged"] + ["not periodic"] * 4,
+    )
+    rows = _transmissibility_rows(result, [("Omega", lambda w: w)])
+    cols = ["Omega", "T_x", "T_y", "T_z", "spread", "resolution", "period", "status"]
+    got = [dict(zip(cols, r, strict=True)) for r in rows]
+    # periodic: 0.01 dB, the engine's accuracy target
+    assert got[0]["T_z"] == -3.14 and got[0]["resolution"] == 0.01
+    # spread 0.48 dB (the row's worst): 0.1 dB for every direction of the row
+    assert got[1]["T_z"] == -7.9 and got[1]["T_x"] == 1.2 and got[1]["spread"] == 0.48
+    assert got[1]["resolution"] == pytest.approx(0.1)
+    # spread 3.2 dB: whole dB; 27 dB: tens of dB
+    assert got[2]["T_z"] == 12.0 and got[2]["resolution"] == 1.0
+    assert got[3]["T_z"] == 10.0 and got[3]["resolution"] == 10.0
+    # not periodic and no spread known: whole dB, not 0.01
+    assert got[4]["T_z"] == -18.0 and got[4]["resolution"] == 1.0
+    # no reference (Eq. 14 has no F_x, F_y): NaN stays NaN, announced, not rounded away
+    assert np.isnan(got[0]["T_x"]) and np.isnan(got[0]["T_y"])
+    for r in got:
+        for a in ("T_x", "T_y", "T_z"):
+            if np.isfinite(r[a]):
+                steps = r[a] / r["resolution"]
+                assert abs(steps - round(steps)) < 1e-9, (r, a)

@@ -32,6 +32,7 @@ def same_system(a: System, b: System, scale=1.0):
 def test_paper_raft_example_is_standard_system():
     c = load_config(EXAMPLES / "paper_raft.toml")
     assert c.unit_system == "paper" and c.units is None
+    assert c.system.units == standard_system().units  # the paper's: l_c, 8 k_z l_c
     same_system(c.system, standard_system(0.8, 1.0, 0.5, 0.06), scale=10)
     assert np.array_equal(c.excitation.amplitude, eccentric_excitation().amplitude)
     assert np.allclose(c.omega, np.linspace(0.05, 3.0, 300))
@@ -41,6 +42,7 @@ def test_paper_raft_example_is_standard_system():
 
 def test_diesel_genset_example_equals_hand_built_system():
     c = load_config(str(EXAMPLES / "diesel_genset_20t.toml"))
+    assert c.system.units.system == "SI" and c.system.units.moment == "N m"
     body = RigidBody.from_moments(20000.0, 14500.0, 62000.0, 58000.0, Ixy=600.0, Ixz=3200.0,
                                   Iyz=250.0)
     laws = (LinearLaw(2.5e6), LinearLaw(2.5e6), hslds_law(0.8, 3.55e6, 0.072))
@@ -120,6 +122,9 @@ def test_text_config_equals_hand_built():
            Isolator((0, -1, -0.1), (0.5, 0.5, 0.5 * klz), (0, 0, 0.5 * knz),
                     damping=(0.02,) * 3)]
     same_system(c.system, System(body, iso))
+    # a paper-unit file of 3 isolators: forces by N k_z l_c with N = 3 (text after Eq. 2)
+    assert c.system.units.system == "paper" and c.system.units.force == "3 k_z l_c"
+    assert c.system.units.length == "l_c"
     with pytest.raises(ValueError, match="no \\[analysis.frequency\\]"):
         _ = c.omega
 
@@ -153,7 +158,8 @@ unit = "Omega"
     ref, units = standard_system_si(12000.0, 27000.0 * np.eye(3), 2.0e6, 1.5, 3.6, 0.105, 0.75,
                                     0.5, 0.25, 0.05)
     same_system(c.system, ref)
-    assert c.units == units
+    assert c.units == units and c.system.units == ref.units
+    assert (c.system.units.length, c.system.units.force) == ("m", "N")
     assert np.allclose(c.omega, np.linspace(0.2, 3.0, 15) * units.omega_n)
     assert np.array_equal(c.excitation.amplitude.real, [100, 0, 200, 0, 10, 0])
 
@@ -172,6 +178,8 @@ f_z = 0.02
 """)
     assert c.system.mass_matrix[3, 5] == -0.1
     ref = standard_system(0.667)
+    # the rebuilt system (own inertia) keeps the paper's unit labels
+    assert c.system.units == ref.units and c.system.units.force == "8 k_z l_c"
     assert np.allclose(c.system.restoring_force(Q, QD), ref.restoring_force(Q, QD), rtol=1e-15)
     assert np.array_equal(c.excitation.amplitude.real, [0, 0, 0.02, 0, 0, 0])
 

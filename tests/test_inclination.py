@@ -90,7 +90,9 @@ def test_full_rule_check_runs_and_reports():
     assert "PASS" in chk.table() and "governing" in chk.message
     assert "min margin" in chk.isolator_table()
     ds = chk.to_xarray()
-    assert ds["deflection"].attrs["units"] == "m" and "Lloyd" in ds.attrs["sources"]
+    # standard_system is in the paper's units: lengths l_c, forces 8 k_z l_c
+    assert ds["deflection"].attrs["units"] == "l_c" and "Lloyd" in ds.attrs["sources"]
+    assert ds["force"].attrs["units"] == "8 k_z l_c" and ds.attrs["unit_system"] == "paper"
     assert "<table>" in chk._repr_html_()
     assert chk.plot().get_ylabel() == "largest utilisation [%]"
 
@@ -162,8 +164,26 @@ def test_config_limits_are_accepted_and_carry_the_rated_load():
         preload=cfg.limits.rated_load,
     )
     assert implicit.passed == explicit.passed
+    # compare the numbers, not only the verdicts (both failing would pass the line above)
+    assert implicit.utilisation.max() > 0.1  # the limits bite: a non-trivial comparison
+    for name in ("q", "deflections", "forces", "deflection_utilisation", "force_utilisation",
+                 "margin"):
+        np.testing.assert_allclose(getattr(implicit, name), getattr(explicit, name),
+                                   rtol=1e-12, atol=1e-12 * np.max(np.abs(getattr(explicit, name))),
+                                   err_msg=name)
+    # the comparison discriminates: a 10 % lower force limit moves the force utilisation
+    # of the governing case by ~11 %, far beyond the tolerance
+    lower = hslds.inclination_check(
+        cfg.system,
+        {"deflection": cfg.limits.allowed_deflection, "force": 0.9 * cfg.limits.allowed_force},
+        rated_load=float(np.sum(cfg.limits.rated_load)), preload=cfg.limits.rated_load)
+    np.testing.assert_allclose(lower.force_utilisation, implicit.force_utilisation / 0.9,
+                               rtol=1e-12)
+    assert np.max(np.abs(lower.margin - implicit.margin)) > 0.05
     a = implicit.to_xarray()
     b = explicit.to_xarray()
-    for name in a.data_vars:
-        if np.issubdtype(a[name].dtype, np.floating):
-            np.testing.assert_allclose(a[name].values, b[name].values, rtol=1e-12)
+    assert a["deflection"].attrs["units"] == "m" and a["force"].attrs["units"] == "N"
+    compared = [name for name in a.data_vars if np.issubdtype(a[name].dtype, np.floating)]
+    assert {"margin", "force_utilisation", "deflection_utilisation"} <= set(compared)
+    for name in compared:
+        np.testing.assert_allclose(a[name].values, b[name].values, rtol=1e-12)

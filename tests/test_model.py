@@ -284,3 +284,61 @@ def test_excitation_at_point_and_unbalance():
     assert np.allclose(np.linalg.norm(Ft, axis=1), 0.2 * 9.0, rtol=1e-14)
     assert np.allclose(Ft[:, 0], 0.0)
     assert u.amplitude_at(np.array([1.0, 2.0])).shape == (2, 6)
+
+
+# ---------------------------------------------------------------- paper excitation, units
+def test_eccentric_excitation_is_eq15_at_the_paper_point():
+    # paper Eq. (15), PHYSICS.md section 1: F = (0.005, 0.005, 0.01) at
+    # s = (0.8 a_x, 0.8 b_c, -h_c) = (0.8, 1.92, -0.07); moments typed from Eq. (15):
+    # Mx = sy Fz - sz Fy = 1.92*0.01 + 0.07*0.005 = 0.01955
+    # My = sz Fx - sx Fz = -0.07*0.005 - 0.8*0.01 = -0.00835
+    # Mz = sx Fy - sy Fx = 0.8*0.005 - 1.92*0.005 = -0.0056
+    from hslds.paper import eccentric_excitation
+
+    exc = eccentric_excitation()
+    ref = Excitation.at_point((0.005, 0.005, 0.01), (0.8, 1.92, -0.07))
+    np.testing.assert_allclose(exc.amplitude, ref.amplitude, rtol=1e-15, atol=1e-18)
+    typed = np.array([0.005, 0.005, 0.01, 0.01955, -0.00835, -0.0056])
+    np.testing.assert_allclose(exc.amplitude.real, typed, rtol=1e-12, atol=1e-15)
+    assert np.all(exc.amplitude.imag == 0) and exc.frequency_power == 0.0
+    # the moment does not follow the installation height: s_z stays -h_c while the
+    # isolator tops move to z = -H_z h_c (a point at -H_z h_c would give another moment)
+    for H_z in (0.0, 0.5, 2.0):
+        tops = standard_system(H_z=H_z).positions
+        np.testing.assert_allclose(tops[:, 2], -H_z * 0.07, rtol=1e-15)
+        np.testing.assert_allclose(eccentric_excitation().amplitude, exc.amplitude, rtol=0)
+        if H_z != 1.0:
+            moved = Excitation.at_point((0.005, 0.005, 0.01), (0.8, 1.92, -H_z * 0.07))
+            assert np.max(np.abs(moved.amplitude[3:] - exc.amplitude[3:])) > 1e-5
+
+
+def test_system_units_label_the_results_and_default_to_si():
+    from hslds.model.system import UnitLabels
+    from hslds.paper import TABLE_1, raft_geometry, standard_system_si
+
+    body = RigidBody(2.0, np.eye(3))
+    isos = [Isolator(p, laws=(LinearLaw(1.0),) * 3) for p in raft_geometry()]
+    plain = System(body, isos)  # the positional call of before: SI
+    assert plain.units == UnitLabels.si() and plain.units.length == "m"
+    assert plain.units.stiffness == "N/m" and plain.units.angular_frequency == "rad/s"
+    paper = System(body, isos, units="paper")
+    assert paper.units == UnitLabels.paper(8) and "units='paper'" in repr(paper)
+    # the paper's scales (text after Eq. 2): l_c, N k_z l_c, N k_z l_c^2, 1/omega_n
+    p = standard_system().units
+    assert (p.length, p.force, p.moment, p.time, p.angle) == (
+        "l_c", "8 k_z l_c", "8 k_z l_c^2", "1/omega_n", "rad")
+    assert p.stiffness == "8 k_z" and UnitLabels.paper(4).force == "4 k_z l_c"
+    si, _ = standard_system_si(1.0e4, [1.0, 2.0, 3.0], 1.0e6, 1.5, 1.0, 0.3)
+    assert (si.units.length, si.units.force, si.units.moment) == ("m", "N", "N m")
+    for bad in ("imperial", 3, None):
+        with pytest.raises(ValueError, match="'units'"):
+            System(body, isos, units=bad)
+    with pytest.raises(ValueError, match="n_isolators"):
+        UnitLabels.paper(0)
+    # raft_geometry's defaults are Table 1 (lengths in l_c, b_c = a_y1)
+    np.testing.assert_array_equal(
+        raft_geometry(),
+        raft_geometry(TABLE_1["H_z"], TABLE_1["D_r"], a_x=TABLE_1["a_x"],
+                      b_c=TABLE_1["a_y1"], h_c=TABLE_1["h_c"]))
+    g = raft_geometry()
+    assert g[0].tolist() == [1.0, -2.4, -0.07] and g[1, 1] == -1.2  # a_y2 = D_r b_c

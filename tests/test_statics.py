@@ -208,7 +208,11 @@ def test_bad_input_raises_value_error_naming_the_parameter(kwargs, match):
 def test_result_object_evidence_and_presentation():
     sol = hslds.static_equilibrium(standard_system(0.6), [0, 0, -0.02, 0, 0, 0])
     ds = sol.to_xarray()
-    assert ds["deflection"].attrs["units"] == "m" and ds.attrs["status"] == "converged"
+    # standard_system is in the paper's units (Eq. 11: lengths by l_c, forces by 8 k_z l_c)
+    assert ds["deflection"].attrs["units"] == "l_c" and ds.attrs["status"] == "converged"
+    assert ds["local_force"].attrs["units"] == "8 k_z l_c"
+    assert ds["eigenvalue"].attrs["units"] == "8 k_z, 8 k_z l_c^2/rad"
+    assert ds.attrs["unit_system"] == "paper" and "[l_c]" in sol.plot().get_ylabel()
     assert ds.sizes["equilibrium"] == len(sol.equilibria)
     html = sol._repr_html_()
     assert "<table>" in html and "converged" in html
@@ -218,6 +222,21 @@ def test_result_object_evidence_and_presentation():
     np.testing.assert_allclose(sol.deflections, standard_system(0.6).deflections(sol.q))
     ax = sol.plot()
     assert ax.get_xlabel() == "isolator"
+
+
+def test_result_units_follow_the_system():
+    # the same raft in SI (standard_system_si) is labelled in SI units
+    from hslds.paper import standard_system_si
+
+    si, _ = standard_system_si(2.0e4, [1.0e4, 2.0e4, 2.5e4], 3.5e6, 1.5, 1.0, 0.3, 0.8)
+    sol = static_equilibrium(si, [0, 0, -2.0e4, 0, 0, 0])
+    ds = sol.to_xarray()
+    assert sol.converged and ds.attrs["unit_system"] == "SI"
+    assert ds["deflection"].attrs["units"] == "m" and ds["isolator_force"].attrs["units"] == "N"
+    assert ds["q"].attrs["units"] == "m (translations), rad (rotations)"
+    assert ds["load"].attrs["units"] == "N (forces), N m (moments)"
+    assert ds["eigenvalue"].attrs["units"] == "N/m, N m/rad"
+    assert "[m]" in sol.plot().get_ylabel()
 
 
 # ---------------------------------------------------------------------- docs

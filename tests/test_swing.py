@@ -81,9 +81,35 @@ def test_swing_curve_fast_path_agrees_with_static_equilibrium():
         np.testing.assert_allclose(curve.q[k], one.q, rtol=1e-10, atol=1e-12)
     assert np.max(curve.residual_norm) < 1e-10
     ds = curve.to_xarray()
-    assert ds["deflection"].attrs["units"] == "m" and ds["roll"].attrs["units"] == "deg"
+    # paper-unit system (Eq. 11): lengths by l_c, forces by 8 k_z l_c, time by 1/omega_n
+    assert ds["deflection"].attrs["units"] == "l_c" and ds["roll"].attrs["units"] == "deg"
+    assert ds["isolator_force"].attrs["units"] == "8 k_z l_c"
+    assert ds["load"].attrs["units"] == "8 k_z l_c (forces), 8 k_z l_c^2 (moments)"
+    assert ds.attrs["unit_system"] == "paper"
     assert "<table>" in curve._repr_html_()
     assert curve.plot().get_xlabel() == "roll angle [deg]"
+
+
+def test_swing_curve_units_follow_the_system():
+    from hslds.paper import standard_system_si
+
+    si, _ = standard_system_si(2.0e4, [1.0e4, 2.0e4, 2.5e4], 3.5e6, 1.5, 1.0, 0.3, 0.8)
+    curve = swing_equilibria(si, 2.0e4 * 9.81, roll=[0.0, 10.0])
+    ds = curve.to_xarray()
+    assert curve.all_converged and ds.attrs["unit_system"] == "SI"
+    assert ds["deflection"].attrs["units"] == "m" and ds["isolator_force"].attrs["units"] == "N"
+    assert ds["frequency"].attrs["units"] == "rad/s"
+    assert "[rad/s]" in curve.plot(what="frequencies").get_ylabel()
+    paper = swing_equilibria(standard_system(0.8), 1.0, roll=[0.0, 10.0]).to_xarray()
+    assert paper["frequency"].attrs["units"] == "omega_n"
+
+
+def test_roll_and_pitch_loads_are_the_exact_load_for_one_angle():
+    # one implementation: Eq. (9)/(10) are gravity_load with the other angle zero
+    G = 2.5
+    np.testing.assert_array_equal(roll_load(G, ANGLES), gravity_load(G, ANGLES, 0.0))
+    np.testing.assert_array_equal(pitch_load(G, ANGLES), gravity_load(G, 0.0, ANGLES))
+    assert roll_load(G, 10.0).shape == (1, 6) and pitch_load(G, [[1.0, 2.0]]).shape == (1, 2, 6)
 
 
 def test_combined_swing_on_bistable_raft_uses_the_search():
@@ -140,3 +166,16 @@ def test_modes_at_equilibrium_via_top_level_api():
     sol = hslds.static_equilibrium(standard_system(0.8), gravity_load(1.0, 15.0)[0])
     m = hslds.modes(standard_system(0.8), sol.q)
     assert np.all(m.frequencies > 0) and np.allclose(m.q0, sol.q)
+
+
+def test_paper_swing_response_labels_come_from_the_units():
+    # the reduced models (Eq. 3-6) and the full raft are both in the paper's units
+    from hslds.paper.swing import swing_response
+
+    for model in ("paper", "full"):
+        res = swing_response("roll", [5.0, 10.0], 1.0, 0.8, model=model)
+        ds = res.to_xarray()
+        assert ds["q"].attrs["units"] == "l_c (translations), rad (rotations)"
+        assert ds["load"].attrs["units"] == "8 k_z l_c (forces), 8 k_z l_c^2 (moments)"
+        assert ds.attrs["unit_system"] == "paper"
+        assert res.plot().get_ylabel() == "displacement [l_c; rad]"

@@ -688,8 +688,8 @@ def statics(config, roll, pitch, weight, load, fmt, out):
     if limits is not None and getattr(limits, "allowed_stroke", None) is not None:
         kwargs["stroke"] = limits.allowed_stroke  # "no equilibrium within the stroke"
     result = _library_call(config, static_equilibrium, system, load, **kwargs)
-    si = _is_si(cfg)
-    length, force, moment = ("m", "N", "N m") if si else ("l_c", "8 k_z l_c", "8 k_z l_c^2")
+    un = system.units  # the labels the system's numbers are in (SI or the paper's)
+    length, force, moment, angle = un.length, un.force, un.moment, un.angle
     q = np.asarray(result.q, dtype=float)
     info = {"config": str(config), "status": getattr(result, "status", ""),
             "converged": bool(result.converged), "stability": getattr(result, "stability", ""),
@@ -702,7 +702,7 @@ def statics(config, roll, pitch, weight, load, fmt, out):
     defl = np.asarray(result.deflections, dtype=float)
     f_loc = np.asarray(_first_attr(result, "local_forces", "isolator_forces"), dtype=float)
     names += [str(i + 1) for i in range(len(names), defl.shape[0])]
-    units_q = [length] * 3 + ["rad"] * 3
+    units_q = [length] * 3 + [angle] * 3
     rows = [(f"q.{d}", float(v), u) for d, v, u in zip(DOF_NAMES, q, units_q, strict=True)]
     for i, name in enumerate(names):
         rows += [(f"isolator[{name}].deflection_{a}", float(v), length)
@@ -814,6 +814,54 @@ def check(config, rules, isolators, fmt, out):
         raise CliError(f"{config}: inclination check failed: {summary}", exit_code=1)
 
 
+#: the engine's accuracy target for T at a periodic steady state [dB]
+_DB_ACCURACY = 0.01
+
+
+def _db_decimals(spread_db: float, periodic: bool) -> int:
+    """Decimals of T [dB] worth printing given its window-to-window spread.
+
+    ``_DB_ACCURACY`` (2 decimals) when the spread is below it; otherwise the place of
+    the spread's leading digit (0.5 dB: 1 decimal, 3 dB: 0, 20 dB: -1, i.e. tens). A
+    non-periodic point without a finite spread gets whole dB.
+    """
+    if not math.isfinite(spread_db):
+        return 2 if periodic else 0
+    if spread_db <= _DB_ACCURACY:
+        return 2
+    return min(2, -math.floor(math.log10(spread_db)))
+
+
+def _transmissibility_rows(result, freq_cols) -> list:
+    """Rows of ``hslds transmissibility``: T rounded to what its spread supports.
+
+    At a periodic point T is given to 0.01 dB (the engine's accuracy target); where the
+    response is not periodic (or the RMS windows still drift) T changes between windows
+    by ``spread`` (the largest over the directions) and is rounded to the spread's leading
+    digit, with that step in the ``T resolution [dB]`` column -- never more digits than
+    the result supports.
+    """
+    import numpy as np
+
+    w = np.asarray(result.omega, dtype=float)
+    db = np.asarray(result.db, dtype=float)
+    spread = np.asarray(result.spread_db, dtype=float)
+    periodic = np.asarray(result.periodic, dtype=bool)
+    rows = []
+    for n in range(w.size):
+        row = [float(fn(w[n])) for _, fn in freq_cols]
+        finite = spread[n][np.isfinite(spread[n])]
+        worst = float(finite.max()) if finite.size else float("nan")
+        # one step per row, from the row's worst spread (the one spread column)
+        d = _db_decimals(worst, bool(periodic[n]))
+        row += [round(float(v), d) for v in db[n]]
+        row.append(round(worst, 2) if math.isfinite(worst) else float("nan"))
+        row.append(10.0 ** -d)
+        row += [int(result.period[n]), str(result.status[n])]
+        rows.append(tuple(row))
+    return rows
+
+
 @main.command(short_help="Force transmissibility T_x, T_y, T_z [dB].")
 @_config_argument
 @click.option("--protocol", type=click.Choice(("rest", "sweep-up", "sweep-down", "linear")),
@@ -826,8 +874,10 @@ def check(config, rules, isolators, fmt, out):
 def transmissibility(config, protocol, quiet, fmt, out):
     """Force transmissibility T_x, T_y, T_z [dB] over the config's frequency grid.
 
-    Steady state of the time integration at every frequency (paper Eq. 11-13); points
-    whose response is not periodic are flagged, never given false precision.
+    Steady state of the time integration at every frequency (paper Eq. 11-13). T is
+    given to 0.01 dB at periodic points; where the response is not periodic it is flagged
+    (status, spread) and rounded to its spread's leading digit (column "T resolution"),
+    never given false precision.
     """
     import numpy as np
 
@@ -855,21 +905,12 @@ def transmissibility(config, protocol, quiet, fmt, out):
     finally:
         if bar is not None:
             bar.close()
-    w = np.asarray(result.omega, dtype=float)
-    db = np.asarray(result.db, dtype=float)
-    spread = np.asarray(result.spread_db, dtype=float)
     freq_cols = _frequency_columns(cfg)
     columns = [name for name, _ in freq_cols] + [
-        "T_x [dB]", "T_y [dB]", "T_z [dB]", "spread [dB]", "period", "status"]
-    rows = []
-    for n in range(w.size):
-        row = [float(fn(w[n])) for _, fn in freq_cols]
-        # 0.01 dB is the engine's accuracy target: no more digits than that
-        row += [round(float(v), 2) for v in db[n]]
-        finite = spread[n][np.isfinite(spread[n])]
-        row += [round(float(finite.max()), 2) if finite.size else float("nan"),
-                int(result.period[n]), str(result.status[n])]
-        rows.append(tuple(row))
+        "T_x [dB]", "T_y [dB]", "T_z [dB]", "spread [dB]", "T resolution [dB]", "period",
+        "status"]
+    rows = _transmissibility_rows(result, freq_cols)
+    w = np.asarray(result.omega, dtype=float)
     counters = dict(result.counters)
     info = {"config": str(config), "protocol": result.protocol,
             "points": int(w.size), "converged_points": int(np.sum(result.converged)),

@@ -30,6 +30,7 @@ import numpy as np
 
 from .._validation import as_real_array, check_positive
 from ..model import System
+from ..model.system import UnitLabels
 from .swing import SEQUENCES, check_angles, gravity_load
 
 __all__ = [
@@ -264,6 +265,9 @@ class InclinationCheck:
         Equilibrium found, stable, and every utilisation <= 1.
     passed : bool
         Every case passed.
+    units : UnitLabels
+        Units of the quantities above (the system's; [m] and [N] read ``l_c`` and
+        ``8 k_z l_c`` for paper-unit systems).
     """
 
     rules: list
@@ -280,6 +284,7 @@ class InclinationCheck:
     preload: np.ndarray
     notes: list = field(default_factory=list)
     elapsed_s: float = float("nan")
+    units: UnitLabels = field(default_factory=UnitLabels.si)
 
     @property
     def deflection_utilisation(self):
@@ -375,17 +380,19 @@ class InclinationCheck:
         import xarray as xr
 
         C, N = self.utilisation.shape
+        un = self.units
         return xr.Dataset(
             {
-                "q": (("case", "dof"), self.q, {"units": "m, rad"}),
+                "q": (("case", "dof"), self.q, {"units": un.displacement}),
                 "deflection": (("case", "isolator", "axis"), self.deflections,
-                               {"units": "m", "frame": "isolator axes"}),
+                               {"units": un.length, "frame": "isolator axes"}),
                 "force": (("case", "isolator", "axis"), self.forces,
-                          {"units": "N", "frame": "isolator axes",
+                          {"units": un.force, "frame": "isolator axes",
                            "long_name": "total force, preload + swing increment "
                                         "(negative = compression)"}),
-                "deflection_limit": (("isolator", "axis"), self.deflection_limit, {"units": "m"}),
-                "force_limit": (("isolator", "axis"), self.force_limit, {"units": "N"}),
+                "deflection_limit": (("isolator", "axis"), self.deflection_limit,
+                                     {"units": un.length}),
+                "force_limit": (("isolator", "axis"), self.force_limit, {"units": un.force}),
                 "deflection_utilisation": (("case", "isolator", "axis"),
                                            self.deflection_utilisation, {"units": "1"}),
                 "force_utilisation": (("case", "isolator", "axis"), self.force_utilisation,
@@ -401,7 +408,8 @@ class InclinationCheck:
                     "dof": ["x", "y", "z", "alpha", "beta", "gamma"],
                     "isolator": np.arange(1, N + 1), "axis": ["x", "y", "z"]},
             attrs={"passed": int(self.passed), "message": self.message,
-                   "rated_load": self.rated_load,
+                   "rated_load": self.rated_load, "rated_load_units": un.force,
+                   "unit_system": un.system,
                    "sources": "; ".join(f"{r.key}: {r.source}" for r in self.rules),
                    "method": "quasi-static: hslds.static_equilibrium per case"},
         )
@@ -537,4 +545,4 @@ def inclination_check(system: System, limits, rules="LR", rated_load=None, *, pr
     return InclinationCheck(rules=rule_sets, cases=cases, q=q, converged=conv, stable=stab,
                             status=status, deflections=u, forces=f, deflection_limit=d_lim,
                             force_limit=f_lim, rated_load=W, preload=pre, notes=notes,
-                            elapsed_s=time.perf_counter() - t0)
+                            elapsed_s=time.perf_counter() - t0, units=system.units)

@@ -18,6 +18,7 @@ import numpy as np
 
 from .._validation import as_real_array, check_positive
 from ..model import DOF_NAMES, System
+from ..model.system import UnitLabels
 from .linear import modes
 
 __all__ = [
@@ -69,24 +70,20 @@ def roll_load(weight, roll, *, angle_unit: str = "deg") -> np.ndarray:
 
     Notes
     -----
-    Li, Shuai & Ma (2024), Eq. (9); exact for roll alone (see :func:`gravity_load`).
+    Li, Shuai & Ma (2024), Eq. (9); exact for roll alone: it is :func:`gravity_load`
+    with ``pitch = 0`` (the one implementation of the swing load).
     """
-    G = check_positive("weight", weight)
-    r = check_angles("roll", roll, angle_unit)
-    F = np.zeros(r.shape + (6,))
-    F[..., 0] = G * np.sin(r)
-    F[..., 2] = G * (1.0 - np.cos(r))
-    return F
+    return gravity_load(weight, roll, 0.0, angle_unit=angle_unit)
 
 
 def pitch_load(weight, pitch, *, angle_unit: str = "deg") -> np.ndarray:
-    """Paper Eq. (10): ``F_y = G sin(phi)``, ``F_z = G (1 - cos(phi))``; shape (n, 6)."""
-    G = check_positive("weight", weight)
-    p = check_angles("pitch", pitch, angle_unit)
-    F = np.zeros(p.shape + (6,))
-    F[..., 1] = G * np.sin(p)
-    F[..., 2] = G * (1.0 - np.cos(p))
-    return F
+    """Paper Eq. (10): ``F_y = G sin(phi)``, ``F_z = G (1 - cos(phi))``; shape (n, 6).
+
+    Notes
+    -----
+    Li, Shuai & Ma (2024), Eq. (10): :func:`gravity_load` with ``roll = 0``.
+    """
+    return gravity_load(weight, 0.0, pitch, angle_unit=angle_unit)
 
 
 def gravity_direction(roll, pitch, *, sequence: str = "roll-pitch",
@@ -176,9 +173,10 @@ class SwingCurve:
     roll, pitch : ndarray (n,)
         Angles [deg].
     loads : ndarray (n, 6)
-        Applied loads [N, N m].
+        Applied loads [N, N m] (in the system's :attr:`units`: ``8 k_z l_c`` and
+        ``8 k_z l_c^2`` for paper-unit systems).
     q : ndarray (n, 6)
-        Equilibria ``[x, y, z, alpha, beta, gamma]`` [m, rad].
+        Equilibria ``[x, y, z, alpha, beta, gamma]`` [m, rad] (paper units: ``l_c``, rad).
     converged, stable : ndarray (n,) bool
         Per angle (see :class:`hslds.solvers.statics.StaticEquilibrium`).
     status : list of str
@@ -191,6 +189,8 @@ class SwingCurve:
         :class:`hslds.analysis.linear.Modes`); ``rest_frequencies`` at ``q = 0``.
     n_iterations, n_force_evaluations : int
         Solver cost over the whole curve; ``elapsed_s`` wall time.
+    units : UnitLabels
+        Units of the quantities above (the system's).
     """
 
     roll: np.ndarray
@@ -209,6 +209,7 @@ class SwingCurve:
     n_force_evaluations: int
     elapsed_s: float
     attrs: dict = field(default_factory=dict)
+    units: UnitLabels = field(default_factory=UnitLabels.si)
 
     @property
     def all_converged(self) -> bool:
@@ -228,20 +229,22 @@ class SwingCurve:
         import xarray as xr
 
         n = self.q.shape[0]
+        un = self.units
         data = {
-            "q": (("angle", "dof"), self.q, {"units": "m (translations), rad (rotations)"}),
-            "load": (("angle", "dof"), self.loads, {"units": "N (forces), N m (moments)"}),
+            "q": (("angle", "dof"), self.q, {"units": un.displacement}),
+            "load": (("angle", "dof"), self.loads, {"units": un.generalized_force}),
             "converged": ("angle", self.converged.astype(int)),
             "stable": ("angle", self.stable.astype(int)),
-            "residual_norm": ("angle", self.residual_norm, {"units": "N, N m"}),
+            "residual_norm": ("angle", self.residual_norm,
+                              {"units": f"{un.force}, {un.moment}"}),
             "deflection": (("angle", "isolator", "axis"), self.deflections,
-                           {"units": "m", "frame": "isolator axes"}),
+                           {"units": un.length, "frame": "isolator axes"}),
             "isolator_force": (("angle", "isolator", "axis"), self.isolator_forces,
-                               {"units": "N", "frame": "isolator axes"}),
+                               {"units": un.force, "frame": "isolator axes"}),
         }
         if self.frequencies is not None:
             data["frequency"] = (("angle", "mode"), self.frequencies,
-                                 {"units": "rad/s (paper units: omega/omega_n)",
+                                 {"units": un.angular_frequency,
                                   "long_name": "natural frequency linearised at the "
                                                "inclined equilibrium, ascending"})
         return xr.Dataset(
@@ -253,7 +256,8 @@ class SwingCurve:
                     "axis": ["x", "y", "z"], "mode": np.arange(1, 7)},
             attrs={**self.attrs, "n_iterations": self.n_iterations,
                    "n_force_evaluations": self.n_force_evaluations,
-                   "all_converged": int(self.all_converged), "message": self.message},
+                   "all_converged": int(self.all_converged), "message": self.message,
+                   "unit_system": self.units.system},
         )
 
     def table(self, every: int = 1) -> str:
@@ -289,14 +293,15 @@ class SwingCurve:
                 for j, name in enumerate(DOF_NAMES):
                     if np.max(np.abs(self.q[:, j])) > 1e-9 * (np.max(np.abs(self.q)) + 1e-300):
                         ax.plot(x, self.q[:, j], label=name)
-                ax.set_ylabel("equilibrium displacement [m or l_c; rad]")
+                ax.set_ylabel(f"equilibrium displacement [{self.units.length}; "
+                              f"{self.units.angle}]")
             else:
                 if self.frequencies is None:
                     raise ValueError("this SwingCurve was computed with modes=False")
                 for j in range(6):
                     ax.plot(x, self.frequencies[:, j], label=f"mode {j + 1}")
                 ax.set_ylabel("natural frequency at the inclined equilibrium\n"
-                              "[rad/s, or omega/omega_n in paper units]")
+                              f"[{self.units.angular_frequency}]")
             ax.set_xlabel(xlabel)
             ax.legend()
         return ax
@@ -388,7 +393,7 @@ def swing_equilibria(system: System, weight, roll=0.0, pitch=0.0, *, angle_unit:
         roll=np.rad2deg(r_rad), pitch=np.rad2deg(p_rad), loads=F, q=q, converged=conv,
         stable=stab, status=status, residual_norm=res, deflections=u, isolator_forces=f,
         frequencies=freq, rest_frequencies=rest, n_iterations=n_it, n_force_evaluations=n_ev,
-        elapsed_s=time.perf_counter() - t0,
+        elapsed_s=time.perf_counter() - t0, units=system.units,
         attrs={"weight": float(weight), "load": load, "sequence": sequence,
                "model": "full system (hslds.static_equilibrium)",
                "source": "Li, Shuai & Ma (2024) Eq. 9-10; PHYSICS.md section 2"},

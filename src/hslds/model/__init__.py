@@ -13,11 +13,11 @@ from .laws import (
     hslds_coefficients,
     hslds_law,
 )
-from .system import DOF_NAMES, System
+from .system import DOF_NAMES, System, UnitLabels
 from .units import PaperUnits
 
 __all__ = [
-    "RigidBody", "Isolator", "System", "Excitation", "PaperUnits", "DOF_NAMES",
+    "RigidBody", "Isolator", "System", "Excitation", "PaperUnits", "DOF_NAMES", "UnitLabels",
     "ForceLaw", "PolynomialLaw", "LinearLaw", "CubicLaw", "SnubberLaw", "ThreeSpringLaw",
     "hslds_coefficients", "hslds_law", "orientation_from_euler",
 ]

@@ -71,7 +71,7 @@ from .laws import (
     hslds_law,
 )
 from .layout import eccentric_excitation, standard_system, standard_system_si, vertical_excitation
-from .system import System
+from .system import System, UnitLabels
 from .units import PaperUnits
 
 __all__ = ["load_config", "Config", "IsolatorLimits", "AnalysisSettings", "LAW_TYPES"]
@@ -740,7 +740,8 @@ def _build(doc, source) -> Config:
             std = _wrap("layout", standard_system, layout["l_hat"], layout["H_z"],
                         layout["D_r"], layout["xi"],
                         stiffness_ratio=layout["stiffness_ratio"])
-            system = std if np.array_equal(J, np.eye(3)) else System(body, std.isolators)
+            system = (std if np.array_equal(J, np.eye(3))
+                      else System(body, std.isolators, units=std.units))
     else:
         isolators = [
             _wrap(spec["path"], Isolator, spec["position"],
@@ -748,7 +749,9 @@ def _build(doc, source) -> Config:
                   orientation=spec.get("orientation"), laws=spec["law"][0])
             for spec in iso_specs
         ]
-        system = _wrap("isolators", System, body, isolators)
+        labels = (UnitLabels.si() if unit_system == "SI"
+                  else UnitLabels.paper(len(isolators)))
+        system = _wrap("isolators", System, body, isolators, units=labels)
     return Config(system=system, excitation=excitation, units=units, unit_system=unit_system,
                   limits=limits, analysis=analysis, title=title, source=source,
                   layout=layout, units_note=units_note, isolator_names=names)

@@ -13,7 +13,7 @@ from .body import RigidBody
 from .excitation import Excitation
 from .isolator import Isolator
 from .laws import LinearLaw, PolynomialLaw, hslds_coefficients
-from .system import System
+from .system import System, UnitLabels
 from .units import PaperUnits
 
 __all__ = [
@@ -42,13 +42,16 @@ def _check_layout(l_hat, H_z, D_r, xi):
     return l_hat, H_z, D_r, xi
 
 
-def raft_geometry(H_z: float = 1.0, D_r: float = 0.5, *, a_x=1.0, b_c=2.4, h_c=0.07):
+def raft_geometry(H_z: float = TABLE_1["H_z"], D_r: float = TABLE_1["D_r"], *,
+                  a_x: float = TABLE_1["a_x"], b_c: float = TABLE_1["a_y1"],
+                  h_c: float = TABLE_1["h_c"]):
     """Positions of the eight isolator tops relative to the centre of gravity, (8, 3).
 
     Numbered 1-8 counterclockwise from the corner (+a_x, -a_y1), as paper Fig. 1; the
     middle isolators 2, 3, 6, 7 sit at ``|y| = a_y2 = D_r b_c``. The tops sit at height
     ``z = -a_z``, ``a_z = H_z h_c`` below the centre of gravity (PHYSICS.md §1: this is
-    the sign for which Eq. 11 and 13 equal Eq. 1).
+    the sign for which Eq. 11 and 13 equal Eq. 1). The defaults are :data:`TABLE_1`
+    (paper units, ``b_c = a_y1``).
     """
     ay1 = b_c
     ay2 = D_r * b_c
@@ -58,7 +61,8 @@ def raft_geometry(H_z: float = 1.0, D_r: float = 0.5, *, a_x=1.0, b_c=2.4, h_c=0
     return np.array([(x, y, -az) for x, y in xy], dtype=float)
 
 
-def standard_system(l_hat: float = 2.0 / 3.0, H_z: float = 1.0, D_r: float = 0.5,
+def standard_system(l_hat: float = 2.0 / 3.0, H_z: float = TABLE_1["H_z"],
+                    D_r: float = TABLE_1["D_r"],
                     xi: float = 0.06, *, stiffness_ratio: float = 1.0) -> System:
     """The paper's dimensionless raft on eight HSLDS isolators (Eq. 11, Table 1).
 
@@ -81,6 +85,8 @@ def standard_system(l_hat: float = 2.0 / 3.0, H_z: float = 1.0, D_r: float = 0.5
         Mass 1, inertia identity; per isolator ``k_x = k_y = 1/8``,
         ``f_z = (k_lz u + k_nz u^3)/8`` and damping ``xi/8`` on every axis, so that the
         equations of motion are exactly paper Eq. (11) and the transmitted force Eq. (13).
+        Its :attr:`~hslds.model.system.System.units` are the paper's (length ``l_c``,
+        force ``8 k_z l_c``, moment ``8 k_z l_c^2``, time ``1/omega_n``).
 
     Notes
     -----
@@ -98,12 +104,12 @@ def standard_system(l_hat: float = 2.0 / 3.0, H_z: float = 1.0, D_r: float = 0.5
         Isolator(p, laws=(lat, lat, vert), damping=(xi / n,) * 3)
         for p in raft_geometry(H_z, D_r)
     ]
-    return System(body, isolators)
+    return System(body, isolators, units=UnitLabels.paper(n))
 
 
 def standard_system_si(mass: float, inertia, k_z: float, l_c: float, b_c: float, h_c: float,
-                       l_hat: float = 2.0 / 3.0, H_z: float = 1.0, D_r: float = 0.5,
-                       xi: float = 0.06, *, stiffness_ratio: float = 1.0):
+                       l_hat: float = 2.0 / 3.0, H_z: float = TABLE_1["H_z"],
+                       D_r: float = TABLE_1["D_r"], xi: float = 0.06, *, stiffness_ratio: float = 1.0):
     """The paper's 8-isolator layout in SI units, and its :class:`PaperUnits`.
 
     Parameters
@@ -140,7 +146,7 @@ def standard_system_si(mass: float, inertia, k_z: float, l_c: float, b_c: float,
     vert = PolynomialLaw((k_lz * k_z, 0.0, k_nz * k_z / l_c**2))
     pos = raft_geometry(H_z, D_r, a_x=l_c, b_c=b_c, h_c=h_c)
     isolators = [Isolator(p, laws=(lat, lat, vert), damping=(c, c, c)) for p in pos]
-    return System(body, isolators), units
+    return System(body, isolators, units=UnitLabels.si()), units
 
 
 def vertical_excitation(f_z: float = 0.01) -> Excitation:

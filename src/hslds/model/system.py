@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -12,7 +13,7 @@ from .body import RigidBody
 from .isolator import Isolator
 from .laws import N_PARAMS
 
-__all__ = ["System", "DOF_NAMES"]
+__all__ = ["System", "DOF_NAMES", "UnitLabels"]
 
 #: names of the generalized coordinates q, in order (paper Eq. 1)
 DOF_NAMES = ("x", "y", "z", "alpha", "beta", "gamma")
@@ -48,6 +49,95 @@ def _describe_null_space(V: np.ndarray) -> str:
     return ", ".join(names)
 
 
+@dataclass(frozen=True)
+class UnitLabels:
+    """Names of the units a :class:`System`'s numbers are in (labels only, no scaling).
+
+    Parameters
+    ----------
+    system : str
+        ``"SI"`` or ``"paper"`` (the paper's dimensionless units).
+    length, force, moment, mass, time, angle : str
+        Unit of each base quantity, as written in result attributes and axis labels.
+
+    Notes
+    -----
+    Paper units (Li, Shuai & Ma 2024, text after Eq. 2): lengths by ``l_c``, forces by
+    ``N k_z l_c``, moments by ``N k_z l_c^2``, mass by ``m``, time by ``1/omega_n`` with
+    ``omega_n = sqrt(N k_z / m)``, angles in rad; ``N = 8`` in the paper. Use
+    :meth:`si` and :meth:`paper` rather than the constructor.
+    """
+
+    system: str
+    length: str
+    force: str
+    moment: str
+    mass: str
+    time: str
+    angle: str = "rad"
+
+    @classmethod
+    def si(cls) -> UnitLabels:
+        """SI units: m, N, N m, kg, s, rad."""
+        return cls("SI", "m", "N", "N m", "kg", "s", "rad")
+
+    @classmethod
+    def paper(cls, n_isolators: int = 8) -> UnitLabels:
+        """The paper's dimensionless units with ``N = n_isolators`` (8 in the paper)."""
+        n = n_isolators
+        if (isinstance(n, bool) or not isinstance(n, (int, np.integer))
+                or n < 1):
+            raise ValueError(
+                f"parameter 'n_isolators' = {n!r}: must be a positive integer"
+            )
+        return cls("paper", "l_c", f"{n} k_z l_c", f"{n} k_z l_c^2", "m", "1/omega_n", "rad")
+
+    @classmethod
+    def coerce(cls, units) -> UnitLabels:
+        """``units`` as UnitLabels: a UnitLabels, ``"SI"`` or ``"paper"`` (N = 8)."""
+        if isinstance(units, cls):
+            return units
+        if isinstance(units, str) and units.lower() == "si":
+            return cls.si()
+        if isinstance(units, str) and units.lower() == "paper":
+            return cls.paper()
+        raise ValueError(
+            f"parameter 'units' = {units!r}: must be 'SI', 'paper' or a hslds UnitLabels"
+        )
+
+    @property
+    def is_si(self) -> bool:
+        return self.system == "SI"
+
+    @property
+    def stiffness(self) -> str:
+        """Translational stiffness unit (force / length)."""
+        return "N/m" if self.is_si else self.force.removesuffix(" l_c")
+
+    @property
+    def rotational_stiffness(self) -> str:
+        """Rotational stiffness unit (moment / angle)."""
+        return f"{self.moment}/{self.angle}"
+
+    @property
+    def angular_frequency(self) -> str:
+        """Angular frequency unit (``rad/s``, or ``omega_n`` in paper units)."""
+        return "rad/s" if self.is_si else "omega_n"
+
+    @property
+    def displacement(self) -> str:
+        """Label of a generalized displacement ``q``: translations and rotations."""
+        return f"{self.length} (translations), {self.angle} (rotations)"
+
+    @property
+    def generalized_force(self) -> str:
+        """Label of a generalized force: forces and moments."""
+        return f"{self.force} (forces), {self.moment} (moments)"
+
+    def __str__(self):
+        return self.system
+
+
 class System:
     """A rigid body supported by isolators: ``M q'' + R(q, q') = F(t)`` (paper Eq. 1).
 
@@ -55,6 +145,9 @@ class System:
     ----------
     body : RigidBody
     isolators : sequence of Isolator
+    units : {"SI", "paper"} or UnitLabels, optional
+        The units the numbers are in, used only to label results (default ``"SI"``;
+        :func:`hslds.paper.standard_system` is in paper units). Kept as :attr:`units`.
 
     Notes
     -----
@@ -70,7 +163,8 @@ class System:
     ``method="reference"`` (plain NumPy, an independent implementation for tests).
     """
 
-    def __init__(self, body: RigidBody, isolators: Sequence[Isolator]):
+    def __init__(self, body: RigidBody, isolators: Sequence[Isolator], *, units="SI"):
+        self.units = UnitLabels.coerce(units)
         if not isinstance(body, RigidBody):
             raise ValueError(f"parameter 'body' = {body!r}: must be a hslds.RigidBody")
         isolators = tuple(isolators)
@@ -270,4 +364,4 @@ class System:
 
     def __repr__(self):
         return (f"System(mass={self.body.mass:g}, n_isolators={self.n_isolators}, "
-                f"linear={self.is_linear})")
+                f"linear={self.is_linear}, units={self.units.system!r})")

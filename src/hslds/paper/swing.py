@@ -22,6 +22,7 @@ import numpy as np
 from .._validation import as_real_array, check_in_range, check_positive
 from ..analysis.swing import check_angles, gravity_load, swing_equilibria
 from ..model import DOF_NAMES, hslds_coefficients
+from ..model.system import UnitLabels
 from .raft import TABLE_1, standard_system
 
 __all__ = [
@@ -300,6 +301,8 @@ class SwingResponse:
     loads : ndarray (n, 6)
         The Eq. (9)-(10) loads applied (before the load share).
     converged : ndarray (n,) bool
+    units : UnitLabels
+        Units of ``q`` and ``loads``: the paper's (length ``l_c``, force ``8 k_z l_c``).
     """
 
     motion: str
@@ -314,6 +317,7 @@ class SwingResponse:
     D_r: float
     method: str
     attrs: dict = field(default_factory=dict)
+    units: UnitLabels = field(default_factory=UnitLabels.paper)
 
     @property
     def message(self) -> str:
@@ -329,11 +333,12 @@ class SwingResponse:
         if self.angles.ndim == 2:
             coords["pitch"] = ("angle", self.angles[:, 1], {"units": "deg"})
         return xr.Dataset(
-            {"q": (("angle", "dof"), self.q, {"units": "l_c (translations), rad (rotations)"}),
-             "load": (("angle", "dof"), self.loads, {"units": "8 k_z l_c (paper units)"}),
+            {"q": (("angle", "dof"), self.q, {"units": self.units.displacement}),
+             "load": (("angle", "dof"), self.loads, {"units": self.units.generalized_force}),
              "converged": ("angle", self.converged.astype(int))},
             coords=coords,
             attrs={"motion": self.motion, "model": self.model, "method": self.method,
+                   "unit_system": self.units.system,
                    "G": self.G, "l_hat": self.l_hat, "H_z": self.H_z, "D_r": self.D_r,
                    **self.attrs},
         )
@@ -355,7 +360,7 @@ class SwingResponse:
             for d in dofs:
                 ax.plot(ang, self.q[:, DOF_NAMES.index(d)], label=d)
             ax.set_xlabel(f"{'roll' if self.motion != 'pitch' else 'pitch'} angle [deg]")
-            ax.set_ylabel("dimensionless displacement")
+            ax.set_ylabel(f"displacement [{self.units.length}; {self.units.angle}]")
             ax.set_title(f"{self.model} model, G = {self.G:g}, l = {self.l_hat:g}")
             ax.legend()
         return ax
@@ -430,6 +435,7 @@ def swing_response(motion: str, angles, G, l_hat, H_z=1.0, D_r=0.5, model="paper
     deg = np.rad2deg(np.column_stack([roll, pitch])) if motion == "roll+pitch" else np.rad2deg(
         roll if motion == "roll" else pitch)
     extra = {}
+    units = UnitLabels.paper(8)  # the reduced models are written in the paper's units
     if model == "paper":
         if motion == "roll":
             x, z, beta = rolling_statics(loads[:, 0], loads[:, 2], l_hat, H_z)
@@ -445,12 +451,13 @@ def swing_response(motion: str, angles, G, l_hat, H_z=1.0, D_r=0.5, model="paper
         curve = swing_equilibria(system, G, roll, pitch, angle_unit="rad", with_modes=False)
         q = curve.q
         converged = curve.converged
+        units = curve.units
         method = "8-isolator raft, hslds.static_equilibrium"
         extra = {"n_iterations": curve.n_iterations,
                  "n_force_evaluations": curve.n_force_evaluations,
                  "max_residual": float(np.max(curve.residual_norm))}
     return SwingResponse(motion=motion, angles=deg, q=q, model=model, loads=loads,
                          converged=converged, G=G, l_hat=l_hat, H_z=H_z, D_r=D_r,
-                         method=method,
+                         method=method, units=units,
                          attrs={"source": "Li, Shuai & Ma (2024) Eq. 3-10; PHYSICS.md section 2",
                                 **extra})

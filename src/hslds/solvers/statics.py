@@ -28,6 +28,7 @@ import numpy as np
 from .._validation import as_real_array, check_positive
 from ..model import DOF_NAMES, System
 from ..model.kernels import generalized_force, tangent_stiffness
+from ..model.system import UnitLabels
 
 __all__ = ["static_equilibrium", "StaticEquilibrium", "Equilibrium", "negative_stiffness_extent",
            "solve_load_sequence", "has_negative_stiffness"]
@@ -353,6 +354,9 @@ class StaticEquilibrium:
         search ran (``search_ran``); otherwise just the returned one.
     n_iterations, n_force_evaluations, n_tangent_evaluations, n_load_steps, n_scan_points :
         Cost counters. ``elapsed_s`` wall time.
+    units : UnitLabels
+        Units of every quantity above (the system's :attr:`~hslds.System.units`): the
+        brackets [m], [N] read ``l_c``, ``8 k_z l_c`` for paper-unit systems.
     """
 
     q: np.ndarray
@@ -378,6 +382,7 @@ class StaticEquilibrium:
     elapsed_s: float
     energy: float = float("nan")
     extra: dict = field(default_factory=dict)
+    units: UnitLabels = field(default_factory=UnitLabels.si)
 
     @property
     def residual_norm(self) -> float:
@@ -451,24 +456,26 @@ class StaticEquilibrium:
         import xarray as xr
 
         n = self.deflections.shape[0]
+        un = self.units
         data = {
-            "q": ("dof", self.q, {"units": "m (translations), rad (rotations)"}),
-            "load": ("dof", self.load, {"units": "N (forces), N m (moments)"}),
-            "residual": ("dof", self.residual, {"units": "N, N m"}),
-            "eigenvalue": ("mode", self.eigenvalues, {"units": "N/m, N m/rad",
-                                                     "long_name": "tangent stiffness eigenvalue"}),
-            "deflection": (("isolator", "axis"), self.deflections, {"units": "m",
+            "q": ("dof", self.q, {"units": un.displacement}),
+            "load": ("dof", self.load, {"units": un.generalized_force}),
+            "residual": ("dof", self.residual, {"units": un.generalized_force}),
+            "eigenvalue": ("mode", self.eigenvalues,
+                           {"units": f"{un.stiffness}, {un.rotational_stiffness}",
+                            "long_name": "tangent stiffness eigenvalue"}),
+            "deflection": (("isolator", "axis"), self.deflections, {"units": un.length,
                                                                     "frame": "isolator axes"}),
-            "local_force": (("isolator", "axis"), self.local_forces, {"units": "N",
+            "local_force": (("isolator", "axis"), self.local_forces, {"units": un.force,
                                                                       "frame": "isolator axes"}),
             "isolator_force": (("isolator", "axis"), self.isolator_forces,
-                               {"units": "N", "frame": "global axes"}),
+                               {"units": un.force, "frame": "global axes"}),
         }
         if self.stroke is not None:
-            data["stroke"] = (("isolator", "axis"), self.stroke, {"units": "m"})
+            data["stroke"] = (("isolator", "axis"), self.stroke, {"units": un.length})
         eqs = self.equilibria
         data["equilibrium_q"] = (("equilibrium", "dof"), np.array([e.q for e in eqs]),
-                                 {"units": "m, rad"})
+                                 {"units": un.displacement})
         data["equilibrium_stability"] = ("equilibrium", [e.stability for e in eqs])
         data["equilibrium_lowest_eigenvalue"] = ("equilibrium",
                                                  [float(e.eigenvalues[0]) for e in eqs])
@@ -479,7 +486,8 @@ class StaticEquilibrium:
                     "equilibrium": np.arange(len(eqs))},
             attrs={"converged": int(self.converged), "status": self.status,
                    "stability": self.stability, "message": self.message,
-                   "tolerance": self.tolerance, "residual_norm": self.residual_norm,
+                   "unit_system": self.units.system, "tolerance": self.tolerance,
+                   "residual_norm": self.residual_norm,
                    "n_iterations": self.n_iterations,
                    "n_force_evaluations": self.n_force_evaluations,
                    "n_load_steps": self.n_load_steps, "n_scan_points": self.n_scan_points,
@@ -507,7 +515,7 @@ class StaticEquilibrium:
                             color="k", ls="--", lw=0.8)
             ax.axhline(0, color="k", lw=0.5)
             ax.set_xlabel("isolator")
-            ax.set_ylabel("deflection, isolator axes [m, or l_c in paper units]")
+            ax.set_ylabel(f"deflection, isolator axes [{self.units.length}]")
             ax.set_xticks(idx)
             ax.set_title(f"static equilibrium: {self.status}, {self.stability}")
             ax.legend(loc="best", ncol=4)
@@ -1093,4 +1101,5 @@ def static_equilibrium(system: System, load, *, q_start=None, stroke=None, find_
         n_force_evaluations=int(counts[1]), n_tangent_evaluations=int(counts[2]),
         n_load_steps=n_steps, n_scan_points=n_scan, elapsed_s=time.perf_counter() - t0,
         energy=energy, extra={"scan": scan_info, "load_fraction_reached": reached},
+        units=system.units,
     )
