@@ -10,7 +10,9 @@ solver. They work on the lowered arrays of a :class:`~hslds.model.system.System`
 ``damp``   (N, 3)     viscous damping per local axis
 
 All functions write into caller-provided output arrays so that solver loops allocate
-nothing.
+nothing. They compile with ``error_model="numpy"`` and call no function that can raise
+(the laws are inlined): numba then prunes the reference counting of the array
+arguments, which otherwise costs ~150 ns per call.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .laws import KIND_POLYNOMIAL, axis_force, other_law_force, polynomial_force
+from .laws import KIND_POLYNOMIAL, axis_force, law_params_at, other_law_force_p, polynomial_force
 
 __all__ = [
     "generalized_force",
@@ -28,12 +30,12 @@ __all__ = [
 ]
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _generalized_sums(q, qd, B, kind, params, damp):
     """``sum_i B_i^T f_i`` as six scalars: the one loop behind the force kernels.
 
     Polynomial axes are evaluated in a first pass free of calls; other laws, if any, in a
-    second pass through :func:`~hslds.model.laws.other_law_force`. Together this is
+    second pass through :func:`~hslds.model.laws.other_law_force_p`. Together this is
     :func:`~hslds.model.laws.axis_force` for every axis. Sums are kept in locals, which the
     compiler keeps in registers (it cannot for an output array that might alias).
     """
@@ -68,7 +70,7 @@ def _generalized_sums(q, qd, B, kind, params, damp):
                 for j in range(6):
                     u += B[i, a, j] * q[j]
                     du += B[i, a, j] * qd[j]
-                f, _ = other_law_force(kind[i, a], params[i, a], u)
+                f, _ = other_law_force_p(kind[i, a], law_params_at(params, i, a), u)
                 f += damp[i, a] * du
                 g0 += B[i, a, 0] * f
                 g1 += B[i, a, 1] * f
@@ -79,7 +81,7 @@ def _generalized_sums(q, qd, B, kind, params, damp):
     return g0, g1, g2, g3, g4, g5
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def generalized_force(q, qd, B, kind, params, damp, out):
     """``out[:] = sum_i G_i^T T_i^T f_i(q, qd)`` (everything in Eq. 1 but M q'' and F)."""
     g0, g1, g2, g3, g4, g5 = _generalized_sums(q, qd, B, kind, params, damp)
@@ -91,7 +93,7 @@ def generalized_force(q, qd, B, kind, params, damp, out):
     out[5] = g5
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def generalized_and_transmitted_force(q, qd, B, T, kind, params, damp, gen, trans):
     """Generalized force (6,) and total force on the foundation (3,), global axes (Eq. 13).
 
@@ -111,7 +113,7 @@ def generalized_and_transmitted_force(q, qd, B, T, kind, params, damp, gen, tran
     trans[2] = g2
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def local_isolator_forces(q, qd, B, kind, params, damp, u_out, f_out, k_out):
     """Local deflections, forces and tangent stiffnesses of every isolator, (N, 3) each."""
     n = B.shape[0]
@@ -128,7 +130,7 @@ def local_isolator_forces(q, qd, B, kind, params, damp, u_out, f_out, k_out):
             k_out[i, a] = k
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def tangent_stiffness(q, B, kind, params, K):
     """``K[:, :] = sum_i B_i^T diag(df/du) B_i`` at state ``q`` (6, 6)."""
     for r in range(6):
@@ -147,7 +149,7 @@ def tangent_stiffness(q, B, kind, params, K):
                     K[r, c] += br * B[i, a, c]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def all_finite(a):
     """True when every entry of the 1-D float array ``a`` is finite (fast input check)."""
     for k in range(a.shape[0]):
@@ -157,25 +159,25 @@ def all_finite(a):
 
 
 # ---------------------------------------------------------------- batch wrappers
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def batch_generalized_force(q, qd, B, kind, params, damp, out):
     for s in range(q.shape[0]):
         generalized_force(q[s], qd[s], B, kind, params, damp, out[s])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def batch_generalized_and_transmitted(q, qd, B, T, kind, params, damp, gen, trans):
     for s in range(q.shape[0]):
         generalized_and_transmitted_force(q[s], qd[s], B, T, kind, params, damp, gen[s], trans[s])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def batch_local_isolator_forces(q, qd, B, kind, params, damp, u, f, k):
     for s in range(q.shape[0]):
         local_isolator_forces(q[s], qd[s], B, kind, params, damp, u[s], f[s], k[s])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def batch_tangent_stiffness(q, B, kind, params, K):
     for s in range(q.shape[0]):
         tangent_stiffness(q[s], B, kind, params, K[s])

@@ -34,7 +34,8 @@ __all__ = [
     "N_PARAMS",
 ]
 
-#: length of the parameter vector of every compiled law
+#: length of the parameter vector of every compiled law (law_params_at and
+#: other_law_force spell out these 8 entries)
 N_PARAMS = 8
 #: highest polynomial power a PolynomialLaw may have
 MAX_POWER = N_PARAMS - 1
@@ -58,34 +59,51 @@ def polynomial_force(params, u):
     return f * u, f + u * df
 
 
-@numba.njit(cache=True)
-def other_law_force(kind, params, u):
-    """Force and tangent of the non-polynomial laws (compiled, out of line).
+@numba.njit(cache=True, inline="always")
+def law_params_at(params, i, a):
+    """The ``N_PARAMS`` lowered parameters ``params[i, a, :]`` as a tuple (no array view)."""
+    return (params[i, a, 0], params[i, a, 1], params[i, a, 2], params[i, a, 3],
+            params[i, a, 4], params[i, a, 5], params[i, a, 6], params[i, a, 7])
 
-    Kept out of line: the model kernels evaluate polynomial axes in a tight first pass and
-    call this in a second pass only when a system has such laws, which keeps the hot loop
-    free of calls (2x faster for the paper's raft).
+
+@numba.njit(cache=True, inline="always")
+def other_law_force_p(kind, p, u):
+    """Force and tangent of the non-polynomial laws; ``p`` the parameter tuple (compiled).
+
+    The model kernels evaluate polynomial axes in a tight first pass and these laws in a
+    second pass only when a system has such laws. Inlined, on a tuple of scalars: an
+    array view or a call that may raise in that pass makes numba keep the reference
+    counting of every array argument of the kernel, ~150 ns per kernel call even when
+    the pass never runs. Callers compile with ``error_model="numpy"`` so the division
+    below has no raise path either (its divisor is positive for every valid law).
     """
     if kind == KIND_SNUBBER:
-        # params: [0]=k1, [1]=k3, [2]=gap, [3]=k_snubber
-        f = params[0] * u + params[1] * u * u * u
-        df = params[0] + 3.0 * params[1] * u * u
-        over = abs(u) - params[2]
+        # p: [0]=k1, [1]=k3, [2]=gap, [3]=k_snubber
+        f = p[0] * u + p[1] * u * u * u
+        df = p[0] + 3.0 * p[1] * u * u
+        over = abs(u) - p[2]
         if over > 0.0:
-            f += params[3] * over * (1.0 if u > 0.0 else -1.0)
-            df += params[3]
+            f += p[3] * over * (1.0 if u > 0.0 else -1.0)
+            df += p[3]
         return f, df
-    # KIND_THREE_SPRING; params: [0]=k_v, [1]=alpha (oblique/vertical), [2]=l,
+    # KIND_THREE_SPRING; p: [0]=k_v, [1]=alpha (oblique/vertical), [2]=l,
     # [3]=s2=(1-l^2)/h^2
-    kv = params[0]
-    al = params[1]
-    l = params[2]
-    s2 = params[3]
+    kv = p[0]
+    al = p[1]
+    l = p[2]
+    s2 = p[3]
     r = s2 * u * u + l * l
     inv = 1.0 / math.sqrt(r)
     f = kv * u * (1.0 + 2.0 * al * (1.0 - inv))
     df = kv * (1.0 + 2.0 * al * (1.0 - inv + s2 * u * u * inv / r))
     return f, df
+
+
+@numba.njit(cache=True, inline="always")
+def other_law_force(kind, params, u):
+    """Force and tangent of the non-polynomial laws, ``params`` shape (N_PARAMS,)."""
+    return other_law_force_p(kind, (params[0], params[1], params[2], params[3], params[4],
+                                    params[5], params[6], params[7]), u)
 
 
 @numba.njit(cache=True, inline="always")

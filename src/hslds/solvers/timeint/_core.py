@@ -65,7 +65,7 @@ _DP_P = np.array([
 ], dtype=np.float64)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _accel(t, q, v, Minv, L, B, T, kind, params, damp, Ar, Ai, omega, gen, trans, Kv, s):
     """``Kv[s] = M^-1 (F(t) - R(q, v))``, ``F(t) = Re(A e^{i Omega t})`` (paper Eq. 1, 11).
 
