@@ -65,13 +65,17 @@ _DP_P = np.array([
 ], dtype=np.float64)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _accel(t, q, v, Minv, L, B, T, kind, params, damp, Ar, Ai, omega, gen, trans, Kv, s):
     """``Kv[s] = M^-1 (F(t) - R(q, v))``, ``F(t) = Re(A e^{i Omega t})`` (paper Eq. 1, 11).
 
     ``R = L (q, v) + kernel(q, v)``: the kernel runs on the (possibly reduced) lowered
     arrays, ``L`` (6, 12) holds the linear part extracted from the same kernel (zero when
     the full arrays are used).
+
+    Inlined into the step loop, like the model kernel it calls, and compiled with
+    ``error_model="numpy"``: no call that may raise remains on the hot path, so numba
+    keeps no reference counting of the many array arguments per evaluation.
     """
     c = math.cos(omega * t)
     sn = math.sin(omega * t)
@@ -88,7 +92,7 @@ def _accel(t, q, v, Minv, L, B, T, kind, params, damp, Ar, Ai, omega, gen, trans
         Kv[s, r] = acc
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _sample(theta, h, method, q, v, Kq, Kv, qd, vd):
     """Dense output: state at ``t + theta h`` of the step just taken."""
     if method == METHOD_DP5:
@@ -142,7 +146,7 @@ def _detect_period(strobe, m0, m1, kmax, scale, tol):
     return 0, best
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def integrate_point(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, params, damp,
                     Ar, Ai, omega, y0,
                     n_transient, P, n_samp, n_win_min, n_win_max,
