@@ -504,7 +504,15 @@ def steady_state(system: System, excitation: Excitation, omega, *, protocol: str
         order = np.arange(F)
     sweep = protocol.startswith("sweep")
     if chunk_size is None:
+        # about 20 progress updates; without a progress callback, chunks of at least 8
+        # points per thread, so the threads of a parallel chunk stay balanced (a chunk
+        # waits for its slowest point; 5 points on 2 threads idled one thread ~1/6 of
+        # the time) while Ctrl-C still acts within a fraction of the run
         chunk_size = max(4, int(math.ceil(F / 20)))
+        if progress is None and not sweep and method >= 0:
+            import numba
+
+            chunk_size = max(chunk_size, 8 * numba.get_num_threads())
     chunk_size = int(chunk_size)
 
     done = 0
