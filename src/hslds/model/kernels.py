@@ -48,12 +48,17 @@ def _generalized_sums(q, qd, B, kind, params, damp):
                 other = True
                 continue
             u = 0.0
-            du = 0.0
             for j in range(6):
                 u += B[i, a, j] * q[j]
-                du += B[i, a, j] * qd[j]
             f, _ = polynomial_force(params[i, a], u)
-            f += damp[i, a] * du
+            c = damp[i, a]
+            if c != 0.0:
+                # undamped axes (e.g. the integrator's split RHS, where all damping is
+                # in its linear part) skip the deflection rate
+                du = 0.0
+                for j in range(6):
+                    du += B[i, a, j] * qd[j]
+                f += c * du
             g0 += B[i, a, 0] * f
             g1 += B[i, a, 1] * f
             g2 += B[i, a, 2] * f
