@@ -229,8 +229,14 @@ def integrate_point(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, 
             h = t_stop - t
             last = True
         # --------------------------------------------------------------- one step
-        if method == METHOD_DP5:
-            for st in range(1, 7):
+        # One stage loop and one (inlined) right-hand-side call site for both methods:
+        # each inlined copy of the RHS costs compile time.
+        # DP5: stages 1-6 (stage 6 = 5th-order solution, FSAL point). Classical RK4,
+        # Kq/Kv rows: 0 = f(t, y), 1-3 stages, 4 = f(t+h, y_new), 5 = y_new.
+        n_st = 6 if method == METHOD_DP5 else 4
+        for st in range(1, n_st + 1):
+            if method == METHOD_DP5:
+                tc = _DP_C[st]
                 for r in range(6):
                     aq = 0.0
                     av = 0.0
@@ -240,11 +246,25 @@ def integrate_point(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, 
                         av += a * Kv[j, r]
                     qs[r] = q[r] + h * aq
                     vs[r] = v[r] + h * av
+            elif st < 4:
+                tc = 0.5 if st < 3 else 1.0
                 for r in range(6):
-                    Kq[st, r] = vs[r]
-                _accel(t + _DP_C[st] * h, qs, vs, Minv, L, Bn, Tn, kindn, paramsn, dampn,
-                       Ar, Ai, omega, gen, trans, Kv, st)
-            nfev += 6
+                    qs[r] = q[r] + tc * h * Kq[st - 1, r]
+                    vs[r] = v[r] + tc * h * Kv[st - 1, r]
+            else:
+                tc = 1.0
+                for r in range(6):
+                    qs[r] = q[r] + h / 6.0 * (Kq[0, r] + 2 * Kq[1, r] + 2 * Kq[2, r] + Kq[3, r])
+                    vs[r] = v[r] + h / 6.0 * (Kv[0, r] + 2 * Kv[1, r] + 2 * Kv[2, r] + Kv[3, r])
+                for r in range(6):
+                    Kq[5, r] = qs[r]
+                    Kv[5, r] = vs[r]
+            for r in range(6):
+                Kq[st, r] = vs[r]
+            _accel(t + tc * h, qs, vs, Minv, L, Bn, Tn, kindn, paramsn, dampn,
+                   Ar, Ai, omega, gen, trans, Kv, st)
+        nfev += n_st
+        if method == METHOD_DP5:
             # qs, vs now hold the 5th-order solution (stage 7 = FSAL point)
             fac = 1.0
             if decay_rate > 0.0 and t + h < t_w0:
@@ -273,27 +293,6 @@ def integrate_point(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, 
                     status = STEP_TOO_SMALL
                     break
                 continue
-        else:
-            # classical RK4; Kq/Kv rows: 0 = f(t, y), 1-3 stages, 4 = f(t+h, y_new), 5 = y_new
-            for st in range(1, 4):
-                cst = 0.5 if st < 3 else 1.0
-                for r in range(6):
-                    qs[r] = q[r] + cst * h * Kq[st - 1, r]
-                    vs[r] = v[r] + cst * h * Kv[st - 1, r]
-                for r in range(6):
-                    Kq[st, r] = vs[r]
-                _accel(t + cst * h, qs, vs, Minv, L, Bn, Tn, kindn, paramsn, dampn, Ar, Ai,
-                       omega, gen, trans, Kv, st)
-            for r in range(6):
-                qs[r] = q[r] + h / 6.0 * (Kq[0, r] + 2 * Kq[1, r] + 2 * Kq[2, r] + Kq[3, r])
-                vs[r] = v[r] + h / 6.0 * (Kv[0, r] + 2 * Kv[1, r] + 2 * Kv[2, r] + Kv[3, r])
-            for r in range(6):
-                Kq[4, r] = vs[r]
-                Kq[5, r] = qs[r]
-                Kv[5, r] = vs[r]
-            _accel(t + h, qs, vs, Minv, L, Bn, Tn, kindn, paramsn, dampn, Ar, Ai, omega, gen,
-                   trans, Kv, 4)
-            nfev += 4
         steps += 1
         t_new = t_stop if last else t + h
         # -------------------------------------------------- uniform-phase samples
