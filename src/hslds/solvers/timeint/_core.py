@@ -65,13 +65,17 @@ _DP_P = np.array([
 ], dtype=np.float64)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _accel(t, q, v, Minv, L, B, T, kind, params, damp, Ar, Ai, omega, gen, trans, Kv, s):
     """``Kv[s] = M^-1 (F(t) - R(q, v))``, ``F(t) = Re(A e^{i Omega t})`` (paper Eq. 1, 11).
 
     ``R = L (q, v) + kernel(q, v)``: the kernel runs on the (possibly reduced) lowered
     arrays, ``L`` (6, 12) holds the linear part extracted from the same kernel (zero when
     the full arrays are used).
+
+    Inlined into the step loop, like the model kernel it calls, and compiled with
+    ``error_model="numpy"``: no call that may raise remains on the hot path, so numba
+    keeps no reference counting of the many array arguments per evaluation.
     """
     c = math.cos(omega * t)
     sn = math.sin(omega * t)
@@ -88,7 +92,7 @@ def _accel(t, q, v, Minv, L, B, T, kind, params, damp, Ar, Ai, omega, gen, trans
         Kv[s, r] = acc
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _sample(theta, h, method, q, v, Kq, Kv, qd, vd):
     """Dense output: state at ``t + theta h`` of the step just taken."""
     if method == METHOD_DP5:
@@ -142,7 +146,7 @@ def _detect_period(strobe, m0, m1, kmax, scale, tol):
     return 0, best
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def integrate_point(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, params, damp,
                     Ar, Ai, omega, y0,
                     n_transient, P, n_samp, n_win_min, n_win_max,
@@ -225,8 +229,14 @@ def integrate_point(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, 
             h = t_stop - t
             last = True
         # --------------------------------------------------------------- one step
-        if method == METHOD_DP5:
-            for st in range(1, 7):
+        # One stage loop and one (inlined) right-hand-side call site for both methods:
+        # each inlined copy of the RHS costs compile time.
+        # DP5: stages 1-6 (stage 6 = 5th-order solution, FSAL point). Classical RK4,
+        # Kq/Kv rows: 0 = f(t, y), 1-3 stages, 4 = f(t+h, y_new), 5 = y_new.
+        n_st = 6 if method == METHOD_DP5 else 4
+        for st in range(1, n_st + 1):
+            if method == METHOD_DP5:
+                tc = _DP_C[st]
                 for r in range(6):
                     aq = 0.0
                     av = 0.0
@@ -236,11 +246,25 @@ def integrate_point(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, 
                         av += a * Kv[j, r]
                     qs[r] = q[r] + h * aq
                     vs[r] = v[r] + h * av
+            elif st < 4:
+                tc = 0.5 if st < 3 else 1.0
                 for r in range(6):
-                    Kq[st, r] = vs[r]
-                _accel(t + _DP_C[st] * h, qs, vs, Minv, L, Bn, Tn, kindn, paramsn, dampn,
-                       Ar, Ai, omega, gen, trans, Kv, st)
-            nfev += 6
+                    qs[r] = q[r] + tc * h * Kq[st - 1, r]
+                    vs[r] = v[r] + tc * h * Kv[st - 1, r]
+            else:
+                tc = 1.0
+                for r in range(6):
+                    qs[r] = q[r] + h / 6.0 * (Kq[0, r] + 2 * Kq[1, r] + 2 * Kq[2, r] + Kq[3, r])
+                    vs[r] = v[r] + h / 6.0 * (Kv[0, r] + 2 * Kv[1, r] + 2 * Kv[2, r] + Kv[3, r])
+                for r in range(6):
+                    Kq[5, r] = qs[r]
+                    Kv[5, r] = vs[r]
+            for r in range(6):
+                Kq[st, r] = vs[r]
+            _accel(t + tc * h, qs, vs, Minv, L, Bn, Tn, kindn, paramsn, dampn,
+                   Ar, Ai, omega, gen, trans, Kv, st)
+        nfev += n_st
+        if method == METHOD_DP5:
             # qs, vs now hold the 5th-order solution (stage 7 = FSAL point)
             fac = 1.0
             if decay_rate > 0.0 and t + h < t_w0:
@@ -269,27 +293,6 @@ def integrate_point(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, 
                     status = STEP_TOO_SMALL
                     break
                 continue
-        else:
-            # classical RK4; Kq/Kv rows: 0 = f(t, y), 1-3 stages, 4 = f(t+h, y_new), 5 = y_new
-            for st in range(1, 4):
-                cst = 0.5 if st < 3 else 1.0
-                for r in range(6):
-                    qs[r] = q[r] + cst * h * Kq[st - 1, r]
-                    vs[r] = v[r] + cst * h * Kv[st - 1, r]
-                for r in range(6):
-                    Kq[st, r] = vs[r]
-                _accel(t + cst * h, qs, vs, Minv, L, Bn, Tn, kindn, paramsn, dampn, Ar, Ai,
-                       omega, gen, trans, Kv, st)
-            for r in range(6):
-                qs[r] = q[r] + h / 6.0 * (Kq[0, r] + 2 * Kq[1, r] + 2 * Kq[2, r] + Kq[3, r])
-                vs[r] = v[r] + h / 6.0 * (Kv[0, r] + 2 * Kv[1, r] + 2 * Kv[2, r] + Kv[3, r])
-            for r in range(6):
-                Kq[4, r] = vs[r]
-                Kq[5, r] = qs[r]
-                Kv[5, r] = vs[r]
-            _accel(t + h, qs, vs, Minv, L, Bn, Tn, kindn, paramsn, dampn, Ar, Ai, omega, gen,
-                   trans, Kv, 4)
-            nfev += 4
         steps += 1
         t_new = t_stop if last else t + h
         # -------------------------------------------------- uniform-phase samples
