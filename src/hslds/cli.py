@@ -220,6 +220,26 @@ def _run_serial(order, out_dir, on_done):
         on_done(*_compute_figure(n, str(out_dir)))
 
 
+def _compile_before_fork(order):
+    """Compile the solvers once in the parent, so forked workers inherit the machine code.
+
+    Without this every worker compiles the same numba kernels at the same time on a cold
+    cache (about 2 x 30 s of duplicated work on 2 cores). Only serial code paths run here
+    (a one-point sweep, one static solve): the parent must not start a numba parallel
+    region before forking.
+    """
+    import numpy as np
+
+    from . import static_equilibrium, transmissibility
+    from .paper import eccentric_excitation, standard_system
+
+    raft = standard_system(0.9)
+    if any(n >= 6 for n in order):
+        transmissibility(raft, eccentric_excitation(), [1.0], protocol="sweep-up")
+    if any(n <= 5 for n in order):
+        static_equilibrium(raft, np.array([0.01, 0.0, 0.01, 0.0, 0.0, 0.0]))
+
+
 def _run_parallel(order, out_dir, jobs, on_done):
     import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -227,6 +247,8 @@ def _run_parallel(order, out_dir, jobs, on_done):
     # fork: workers inherit the parent's already-imported modules (fast start); the
     # parent itself never runs a numba parallel region, so forking it is safe.
     method = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
+    if method == "fork":
+        _compile_before_fork(order)
     threads = max(1, _available_cores() // jobs)
     pool = ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context(method),
                                initializer=_worker_init, initargs=(threads,))
