@@ -660,7 +660,7 @@ def fig06(l_hat=L_VALUES, *, protocol="rest", onset_protocols=ONSET_PROTOCOLS, o
                     frameon=False)
         side.text(0.0, 0.0, "\n".join(txt), transform=side.transAxes, ha="left",
                   va="bottom", fontsize=7, bbox={"fc": "white", "ec": "0.8", "lw": 0.5})
-        ax.set_title(f"T_z, vertical excitation (Eq. 14), protocol {protocol}", loc="left")
+        ax.set_title(f"Fig. 6: T_z, vertical excitation (Eq. 14), protocol {protocol}", loc="left")
 
     # --- data
     import xarray as xr
