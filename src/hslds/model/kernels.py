@@ -106,16 +106,10 @@ def generalized_and_transmitted_force(q, qd, B, T, kind, params, damp, gen, tran
     part of the generalized force (the first three columns of ``G_i`` are the identity);
     ``T`` is kept in the signature for callers that lower systems their own way.
     """
-    g0, g1, g2, g3, g4, g5 = _generalized_sums(q, qd, B, kind, params, damp)
-    gen[0] = g0
-    gen[1] = g1
-    gen[2] = g2
-    gen[3] = g3
-    gen[4] = g4
-    gen[5] = g5
-    trans[0] = g0
-    trans[1] = g1
-    trans[2] = g2
+    generalized_force(q, qd, B, kind, params, damp, gen)
+    trans[0] = gen[0]
+    trans[1] = gen[1]
+    trans[2] = gen[2]
 
 
 @numba.njit(cache=True, error_model="numpy")

@@ -66,6 +66,21 @@ def _energy_change(q, p, F, B, kind, params, damp, gl_t, gl_w, zero, qt, rt):
 
 
 @numba.njit(cache=True)
+def _step_from_eigenbasis(V, lam, g, ph, p):
+    """``p = V ph`` and the predicted decrease ``-(g . ph + ph . diag(lam) ph / 2)``."""
+    n = ph.shape[0]
+    for i in range(n):
+        p[i] = 0.0
+    for i in range(n):
+        for j in range(n):
+            p[j] += V[j, i] * ph[i]
+    pred = 0.0
+    for i in range(n):
+        pred -= g[i] * ph[i] + 0.5 * lam[i] * ph[i] * ph[i]
+    return pred
+
+
+@numba.njit(cache=True)
 def _norm(v):
     s = 0.0
     for j in range(v.shape[0]):
@@ -103,15 +118,7 @@ def _tr_step(lam, V, r, delta, eig_tol, p):
         for i in range(n):
             ph[i] = -g[i] / lam[i]
         if _norm(ph) <= delta:
-            for i in range(n):
-                p[i] = 0.0
-            for i in range(n):
-                for j in range(n):
-                    p[j] += V[j, i] * ph[i]
-            pred = 0.0
-            for i in range(n):
-                pred -= g[i] * ph[i] + 0.5 * lam[i] * ph[i] * ph[i]
-            return 0.0, pred
+            return 0.0, _step_from_eigenbasis(V, lam, g, ph, p)
     mu_lo = max(0.0, -lam_min)
     gnorm = _norm(g)
     # hard case test: components of g along the lowest eigenspace negligible
@@ -159,15 +166,7 @@ def _tr_step(lam, V, r, delta, eig_tol, p):
         mu = hi
         for i in range(n):
             ph[i] = -g[i] / (lam[i] + mu)
-    for i in range(n):
-        p[i] = 0.0
-    for i in range(n):
-        for j in range(n):
-            p[j] += V[j, i] * ph[i]
-    pred = 0.0
-    for i in range(n):
-        pred -= g[i] * ph[i] + 0.5 * lam[i] * ph[i] * ph[i]
-    return mu, pred
+    return mu, _step_from_eigenbasis(V, lam, g, ph, p)
 
 
 @numba.njit(cache=True)

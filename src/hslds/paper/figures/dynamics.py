@@ -754,33 +754,46 @@ def fig06(l_hat=L_VALUES, *, protocol="rest", onset_protocols=ONSET_PROTOCOLS, o
 
 
 # ------------------------------------------------------------------ Figs. 7-9
-def _fig_hz(number, l_hat, H_z, D_r, protocol, omega, solver, tol_db, settings):
-    t0 = time.perf_counter()
-    _check_protocol(protocol)
-    hz = _as_tuple("H_z", H_z)
+def _eccentric_study(number, cases, labels, dirs, title, params, coord, values, protocol,
+                     omega, solver, tol_db, settings):
+    """Compute and draw one parameter study of Figs. 7-13 (eccentric excitation, Eq. 15).
+
+    ``cases`` are the (l_hat, H_z, D_r) of the curves; returns the curves, the figure, its
+    provenance attributes, its dataset and the protocol text for the claims.
+    """
     w = _grid(omega)
     solver = _solver(solver)
     settings = _settings(tol_db, settings)
-    jobs = [(l_hat, h, D_r, "eccentric", w, protocol, solver, settings) for h in hz]
-    res = _curves(jobs)
-    labels = [f"H_z = {h:g}" for h in hz]
+    res = _curves([(lv, h, dr, "eccentric", w, protocol, solver, settings)
+                   for lv, h, dr in cases])
     with style_context():
-        fig, axes = _figure(3)
+        fig, axes = _figure(len(dirs))
         for d, ax in enumerate(axes):
             _panel(ax, res, labels, d, f"({'abc'[d]}) T_{_DIRS[d]}")
         h = _legend_nonperiodic(fig, any(np.any(~r.periodic) for r in res))
         hs, ls_ = axes[0].get_legend_handles_labels()
         axes[0].legend(hs + ([h] if h else []), ls_ + ([h.get_label()] if h else []),
                        fontsize=7)
-        fig.suptitle(f"Fig. {number}: {LHAT} = {l_hat:g}, D_r = {D_r:g}, eccentric "
-                     f"excitation (Eq. 15), protocol {protocol}", fontsize=9)
-    params = {"l_hat": l_hat, "H_z": list(hz), "D_r": D_r,
-              "xi": _damping_ratio(standard_system(l_hat=l_hat, H_z=hz[0], D_r=D_r)),
+        fig.suptitle(f"Fig. {number}: {title}, eccentric excitation (Eq. 15), protocol "
+                     f"{protocol}", fontsize=9)
+    lv, h, dr = cases[0]
+    params = {**params, "xi": _damping_ratio(standard_system(l_hat=lv, H_z=h, D_r=dr)),
               "excitation": _eccentric_text()}
     attrs = _provenance(res, protocol, solver, settings, params)
-    data = _dataset(res, "H_z", hz, _DIRS, attrs)
+    data = _dataset(res, coord, values, dirs, attrs)
+    return res, fig, attrs, data, _proto_text(protocol, solver, settings, w)
+
+
+def _fig_hz(number, l_hat, H_z, D_r, protocol, omega, solver, tol_db, settings):
+    t0 = time.perf_counter()
+    _check_protocol(protocol)
+    hz = _as_tuple("H_z", H_z)
+    labels = [f"H_z = {h:g}" for h in hz]
+    res, fig, attrs, data, ptxt = _eccentric_study(
+        number, [(l_hat, h, D_r) for h in hz], labels, _DIRS,
+        f"{LHAT} = {l_hat:g}, D_r = {D_r:g}", {"l_hat": l_hat, "H_z": list(hz), "D_r": D_r},
+        "H_z", hz, protocol, omega, solver, tol_db, settings)
     claims = []
-    ptxt = _proto_text(protocol, solver, settings, w)
     # H_z barely changes T_z
     if 1.0 in hz and len(hz) > 1:
         base = res[hz.index(1.0)]
@@ -884,28 +897,11 @@ def _fig_l(number, l_hat, H_z, D_r, protocol, omega, solver, tol_db, settings):
     t0 = time.perf_counter()
     _check_protocol(protocol)
     ls = _as_tuple("l_hat", l_hat)
-    w = _grid(omega)
-    solver = _solver(solver)
-    settings = _settings(tol_db, settings)
-    jobs = [(lv, H_z, D_r, "eccentric", w, protocol, solver, settings) for lv in ls]
-    res = _curves(jobs)
     labels = [_l_label(lv) for lv in ls]
-    with style_context():
-        fig, axes = _figure(2)
-        for d, ax in enumerate(axes):
-            _panel(ax, res, labels, d, f"({'ab'[d]}) T_{_DIRS[d]}")
-        h = _legend_nonperiodic(fig, any(np.any(~r.periodic) for r in res))
-        hs, ls_ = axes[0].get_legend_handles_labels()
-        axes[0].legend(hs + ([h] if h else []), ls_ + ([h.get_label()] if h else []),
-                       fontsize=7)
-        fig.suptitle(f"Fig. {number}: H_z = {H_z:g}, D_r = {D_r:g}, eccentric excitation "
-                     f"(Eq. 15), protocol {protocol}", fontsize=9)
-    params = {"l_hat": list(ls), "H_z": H_z, "D_r": D_r,
-              "xi": _damping_ratio(standard_system(l_hat=ls[0], H_z=H_z, D_r=D_r)),
-              "excitation": _eccentric_text()}
-    attrs = _provenance(res, protocol, solver, settings, params)
-    data = _dataset(res, "l_hat", ls, ("x", "y"), attrs)
-    ptxt = _proto_text(protocol, solver, settings, w)
+    res, fig, attrs, data, ptxt = _eccentric_study(
+        number, [(lv, H_z, D_r) for lv in ls], labels, ("x", "y"),
+        f"H_z = {H_z:g}, D_r = {D_r:g}", {"l_hat": list(ls), "H_z": H_z, "D_r": D_r},
+        "l_hat", ls, protocol, omega, solver, tol_db, settings)
     claims = []
     if H_z == 0 and 1.0 in ls:
         base = res[ls.index(1.0)]
@@ -1056,28 +1052,11 @@ def _fig_dr(number, l_hat, D_r, H_z, protocol, omega, solver, tol_db, settings):
     t0 = time.perf_counter()
     _check_protocol(protocol)
     drs = _as_tuple("D_r", D_r)
-    w = _grid(omega)
-    solver = _solver(solver)
-    settings = _settings(tol_db, settings)
-    jobs = [(l_hat, H_z, dr, "eccentric", w, protocol, solver, settings) for dr in drs]
-    res = _curves(jobs)
     labels = [f"D_r = {dr:g}" for dr in drs]
-    with style_context():
-        fig, axes = _figure(3)
-        for d, ax in enumerate(axes):
-            _panel(ax, res, labels, d, f"({'abc'[d]}) T_{_DIRS[d]}")
-        h = _legend_nonperiodic(fig, any(np.any(~r.periodic) for r in res))
-        hs, ls_ = axes[0].get_legend_handles_labels()
-        axes[0].legend(hs + ([h] if h else []), ls_ + ([h.get_label()] if h else []),
-                       fontsize=7)
-        fig.suptitle(f"Fig. {number}: {LHAT} = {l_hat:g}, H_z = {H_z:g}, eccentric "
-                     f"excitation (Eq. 15), protocol {protocol}", fontsize=9)
-    params = {"l_hat": l_hat, "H_z": H_z, "D_r": list(drs),
-              "xi": _damping_ratio(standard_system(l_hat=l_hat, H_z=H_z, D_r=drs[0])),
-              "excitation": _eccentric_text()}
-    attrs = _provenance(res, protocol, solver, settings, params)
-    data = _dataset(res, "D_r", drs, _DIRS, attrs)
-    ptxt = _proto_text(protocol, solver, settings, w)
+    res, fig, attrs, data, ptxt = _eccentric_study(
+        number, [(l_hat, H_z, dr) for dr in drs], labels, _DIRS,
+        f"{LHAT} = {l_hat:g}, H_z = {H_z:g}", {"l_hat": l_hat, "H_z": H_z, "D_r": list(drs)},
+        "D_r", drs, protocol, omega, solver, tol_db, settings)
     claims = []
     if 0.5 in drs and len(drs) > 1:
         base = res[drs.index(0.5)]
