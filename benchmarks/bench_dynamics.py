@@ -6,13 +6,15 @@ One run measures, side by side (issue 4):
     (rtol 1e-3, atol 1e-6) and a plain-Python right-hand side written from paper Eq. (11)
     and Eq. (13) directly, as a user would write it. It integrates from rest over the same
     time span as hslds (hslds's transient plus its RMS windows at that frequency) and takes
-    the RMS over the same final window, sampled at the same 32 phases per period, so both
-    solve exactly the same problem and only the integrator differs;
+    the RMS over the same final window, sampled at the same phases (hslds's samples per
+    period at that frequency), so both solve exactly the same problem and only the
+    integrator differs;
 (b) ``hslds.transmissibility`` (default: compiled Dormand-Prince 5(4), parallel over points);
 
 for Omega in [0.05, 3] (100 points), eccentric excitation (Eq. 15), H_z = 1, l_hat = 0.667
 and 0.9. Errors are against a DOP853 rtol 1e-10 reference on the same protocol computed by
-hslds's scipy path with tol_db = 1e-3 (cached in bench_out/, computed once), at the points
+hslds's scipy path with tol_db = 1e-3 and twice the sampling (cached in bench_out/,
+computed once), at the points
 that are periodic in both; non-periodic points are reported separately (T is only defined
 to its spread there, PHYSICS.md §3). Then the time to regenerate Figs. 6-13, in this
 process and in a fresh one whose numba cache starts empty (compilation included).
@@ -35,10 +37,14 @@ import numpy as np
 L_HATS = (0.667, 0.9)
 OMEGA = np.linspace(0.05, 3.0, 100)
 OUT = Path(__file__).resolve().parent.parent / "bench_out"
+#: the reference: a 10x tighter steady state and twice the sampling of hslds's defaults
+REFERENCE_SETTINGS = {"tol_db": 1e-3, "samples_per_period": 64, "band_factor": 8.0}
+#: bump when the steady-state rules change, so that the cached reference is recomputed
+REFERENCE_RULES = "settle before the earliest reportable window; windows 1/(2 rate)"
 
 
 # ----------------------------------------------------------------- (a) the user's loop
-def user_scipy_sweep(l_hat, omega, t_end, t_window, samples_per_period=32):
+def user_scipy_sweep(l_hat, omega, t_end, t_window, samples_per_period):
     """What a user writes: Eq. (11) as a Python function, solve_ivp RK45, RMS of Eq. (13)."""
     from scipy.integrate import solve_ivp
 
@@ -75,8 +81,8 @@ def user_scipy_sweep(l_hat, omega, t_end, t_window, samples_per_period=32):
     T = np.empty((omega.size, 3))
     for n, W in enumerate(omega):
         period = 2 * np.pi / W
-        m = int(round(t_window[n] / period)) * samples_per_period
-        t_eval = t_end[n] - t_window[n] + np.arange(m) * period / samples_per_period
+        m = int(round(t_window[n] / period)) * int(samples_per_period[n])
+        t_eval = t_end[n] - t_window[n] + np.arange(m) * period / samples_per_period[n]
         sol = solve_ivp(rhs, (0.0, t_end[n]), np.zeros(12), args=(W,), rtol=1e-3, atol=1e-6,
                         t_eval=t_eval)
         x, y, z, a, b, g, xd, yd, zd, ad, bd, gd = sol.y
@@ -91,22 +97,23 @@ def user_scipy_sweep(l_hat, omega, t_end, t_window, samples_per_period=32):
 
 # ----------------------------------------------------------------- reference (cached)
 def reference(l_hat):
-    """DOP853 rtol 1e-10 on hslds's protocol with tol_db = 1e-3, cached in bench_out/."""
+    """DOP853 rtol 1e-10 on hslds's protocol, REFERENCE_SETTINGS, cached in bench_out/."""
     import hslds
     from hslds.paper import eccentric_excitation, standard_system
     from hslds.solvers.timeint import ScipyReference
 
     solver = ScipyReference("DOP853", rtol=1e-10, atol=1e-12)
     key = json.dumps({"l_hat": l_hat, "omega": OMEGA.tolist(), "solver": str(solver),
-                      "tol_db": 1e-3, "protocol": "rest", "version": hslds.__version__,
-                      "excitation": "eccentric Eq. 15", "H_z": 1.0})
+                      "protocol": "rest", "version": hslds.__version__,
+                      "excitation": "eccentric Eq. 15", "H_z": 1.0, "rules": REFERENCE_RULES,
+                      **REFERENCE_SETTINGS})
     path = OUT / f"dynamics_reference_{hashlib.sha1(key.encode()).hexdigest()[:12]}.npz"
     if path.exists():
         d = np.load(path)
         return d["db"], d["periodic"].astype(bool), float(d["elapsed"]), True
     t0 = time.perf_counter()
     res = hslds.transmissibility(standard_system(l_hat=l_hat, H_z=1.0), eccentric_excitation(),
-                                 OMEGA, solver=solver, tol_db=1e-3)
+                                 OMEGA, solver=solver, **REFERENCE_SETTINGS)
     elapsed = time.perf_counter() - t0
     OUT.mkdir(exist_ok=True)
     tmp = path.with_name(path.stem + ".part.npz")
@@ -136,14 +143,14 @@ def main():
         system = standard_system(l_hat=l_hat, H_z=1.0)
         ref_db, ref_per, ref_t, cached = reference(l_hat)
         best = math.inf
-        for _ in range(3):
+        for _ in range(10):  # best of 10: the machine is shared
             t0 = time.perf_counter()
             res = hslds.transmissibility(system, exc, OMEGA)
             best = min(best, time.perf_counter() - t0)
         t_end = res.run.t_end
         t_win = res.window_time
         t0 = time.perf_counter()
-        user_db = user_scipy_sweep(l_hat, OMEGA, t_end, t_win)
+        user_db = user_scipy_sweep(l_hat, OMEGA, t_end, t_win, res.run.samples_per_period)
         t_user = time.perf_counter() - t0
         ok = ref_per & res.periodic
         err_h = np.nanmax(np.abs(res.db[ok] - ref_db[ok]))
@@ -170,7 +177,7 @@ def main():
     print(f"both sweeps: SciPy {tot_user:.2f} s, hslds {tot_hslds:.3f} s, "
           f"ratio {tot_user / tot_hslds:.0f}x")
     for l_hat, *_, ref_t, cached in rows:
-        print(f"reference l_hat={l_hat:g}: DOP853 rtol 1e-10, tol_db 1e-3, "
+        print(f"reference l_hat={l_hat:g}: DOP853 rtol 1e-10, {REFERENCE_SETTINGS}, "
               + ("cached in bench_out/" if cached else f"computed now in {ref_t:.0f} s"))
 
     clear_cache()

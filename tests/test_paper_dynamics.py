@@ -104,7 +104,9 @@ def test_eccentric_figures_follow_the_contract(n):
     assert d.attrs["protocol"] == "rest" and d.attrs["tol_db"] == 0.01
     # the paper's captions: xi = 0.06 ("otherwise standard conditions")
     assert d.attrs["parameters"]["xi"] == pytest.approx(0.06, rel=1e-12)
-    assert np.all(d["transient_time"] > 200)
+    # settling before the earliest reportable window (transient + one window) covers
+    # ln(1/delta)/rate >= 6.77/0.030 = 226 time units (PHYSICS.md §3: a few hundred)
+    assert np.all(d["transient_time"] + d["window_time"] > 225)
     assert res.claims
     assert all(c.protocol.startswith("protocol rest") for c in res.claims)
 

@@ -120,11 +120,16 @@ def test_transient_and_windows_follow_the_decay_rate():
     delta = 10 ** (0.01 / 20) - 1
     t_tr = math.log(1 / delta) / rate
     P = 2 * np.pi / w
-    # whole periods, the smallest number covering ln(1/delta)/rate and 1/rate
-    assert np.all(run.transient_time >= t_tr - 1e-9)
-    assert np.all(run.transient_time < t_tr + P + 1e-9)
-    assert np.all(run.window_time >= np.minimum(1 / rate, P) - 1e-9)
-    assert np.all(run.window_time < np.maximum(1 / rate, P) + P + 1e-9)
+    # whole periods; the earliest reportable window (the second) starts after the
+    # settling time ln(1/delta)/rate, and no later than one period after it
+    settle = run.transient_time + run.window_time
+    assert np.all(settle >= t_tr - 1e-9)
+    for i in range(w.size):
+        if run.transient_time[i] > 0:
+            assert settle[i] < t_tr + P[i] + 1e-9
+    # windows: the fewest whole periods covering half an e-fold, 1/(2 rate)
+    assert np.all(run.window_time >= np.minimum(0.5 / rate, P) - 1e-9)
+    assert np.all(run.window_time < np.maximum(0.5 / rate, P) + P + 1e-9)
     assert np.allclose(run.transient_time / P, np.round(run.transient_time / P))
     assert np.all(run.n_windows >= 2)
 

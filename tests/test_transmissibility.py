@@ -126,7 +126,7 @@ def test_qzs_secondary_peaks_are_odd_superharmonic_resonances(k, lo, hi):
         assert res.db[i, j] - res.db[flank, j] >= 3.0
         order = list(res.harmonic_orders).index(k)
         p_line = res.harmonics[:, order, j] ** 2
-        p_all = np.sum(res.harmonics[:, 1:, j] ** 2, axis=1)
+        p_all = np.nansum(res.harmonics[:, 1:, j] ** 2, axis=1)  # NaN: orders not resolved
         rise = (p_line[i] - p_line[flank]) / (p_all[i] - p_all[flank])
         assert rise >= 0.8, (d, rise)
         assert res.dominant_harmonic(d)[1][i] == f"{k}Ω"

@@ -31,10 +31,10 @@ __version__ = "0.1.0"
 
 # Higher-layer entry points, imported on first use so that `import hslds` stays light.
 _LAZY = {
-    "static_equilibrium": "hslds.solvers.statics",
-    "inclination_check": "hslds.analysis.inclination",
-    "transmissibility": "hslds.analysis.transmissibility",
-    "load_config": "hslds.model.config",
+    "static_equilibrium": ".solvers.statics",
+    "inclination_check": ".analysis.inclination",
+    "transmissibility": ".analysis.transmissibility",
+    "load_config": ".model.config",
 }
 
 
@@ -42,7 +42,7 @@ def __getattr__(name):
     if name in _LAZY:
         import importlib
 
-        return getattr(importlib.import_module(_LAZY[name]), name)
+        return getattr(importlib.import_module(_LAZY[name], __name__), name)
     raise AttributeError(f"module 'hslds' has no attribute {name!r}")
 
 

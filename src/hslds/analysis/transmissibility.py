@@ -10,6 +10,7 @@ of the transmitted force, per-isolator RMS forces and solver counters.
 
 from __future__ import annotations
 
+import functools
 import html
 import math
 from dataclasses import dataclass, fields
@@ -102,7 +103,13 @@ class TransmissibilityResult:
     harmonics : ndarray (F, H, 3)
         Amplitude of the transmitted force at ``order * Omega`` [force units]; each
         entry collects the Fourier bins of the final window nearest that order (exact
-        lines for periodic points).
+        lines for periodic points). NaN above the orders a point resolves (half its
+        samples per period, ``run.samples_per_period``), and at failed points.
+    aliasing_db : ndarray (F,)
+        Sampling check of the final window: T from the even against the odd samples
+        (each half a uniform grid at half the rate), largest difference over the
+        measured directions [dB]. Small values show the samples resolve the response;
+        :attr:`message` names points where it exceeds ``tol_db``.
     steps, rejected, nfev, sample_evals : ndarray (F,) int
         Solver counters per point (rejected = -1 where the solver does not report it).
     transient_time, window_time : ndarray (F,)
@@ -125,8 +132,7 @@ class TransmissibilityResult:
     spread_db: np.ndarray
     status: list
     isolator_rms: np.ndarray
-    harmonic_orders: np.ndarray
-    harmonics: np.ndarray
+    aliasing_db: np.ndarray
     steps: np.ndarray
     rejected: np.ndarray
     nfev: np.ndarray
@@ -139,6 +145,20 @@ class TransmissibilityResult:
     settings: SteadyStateSettings
     message: str
     run: SteadyStateRun
+
+    # ------------------------------------------------------------ harmonics
+    # computed on first use (an FFT per point, ~10 % of a sweep's time otherwise)
+    @property
+    def harmonic_orders(self) -> np.ndarray:
+        return self._harmonic_lines[0]
+
+    @property
+    def harmonics(self) -> np.ndarray:
+        return self._harmonic_lines[1]
+
+    @functools.cached_property
+    def _harmonic_lines(self):
+        return _harmonics(self.run, self.period)
 
     # ------------------------------------------------------------ summaries
     @property
@@ -178,7 +198,7 @@ class TransmissibilityResult:
                 f"1/{self._denominator})"
             )
         p = self.harmonics[:, :, d] ** 2
-        ac = p[:, self.harmonic_orders > 0].sum(axis=1)
+        ac = np.nansum(p[:, self.harmonic_orders > 0], axis=1)
         live = self._nonzero(d)
         with np.errstate(invalid="ignore", divide="ignore"):
             return np.where(live, p[:, k] / np.where(live, ac, 1.0), np.nan)
@@ -189,7 +209,8 @@ class TransmissibilityResult:
         Symmetric layouts cancel some components exactly (e.g. F_t,z under a pure roll
         moment); their "spectrum" is rounding noise, not a harmonic.
         """
-        ac = np.sqrt(np.sum(self.harmonics[:, self.harmonic_orders > 0, d] ** 2, axis=1))
+        h = self.harmonics[:, self.harmonic_orders > 0, d]
+        ac = np.where(np.all(np.isnan(h), axis=1), np.nan, np.sqrt(np.nansum(h**2, axis=1)))
         scale = np.nansum(self.isolator_rms[:, :, d], axis=1)
         return np.isfinite(ac) & (ac > 1e-9 * scale) & (ac > 0)
 
@@ -222,7 +243,7 @@ class TransmissibilityResult:
             if not live[i]:
                 names.append("")
                 continue
-            out[i] = orders[int(np.argmax(a))]
+            out[i] = orders[int(np.nanargmax(a))]
             names.append(harmonic_name(out[i]))
         return out, names
 
@@ -258,6 +279,10 @@ class TransmissibilityResult:
                 "harmonics": (("omega", "order", "direction"), self.harmonics,
                               {"units": "force",
                                "long_name": "transmitted-force amplitude at order*Omega"}),
+                "aliasing_check": ("omega", self.aliasing_db,
+                                   {"units": "dB",
+                                    "long_name": "T from even against odd samples"}),
+                "samples_per_period": ("omega", self.run.samples_per_period),
                 "steps": ("omega", self.steps),
                 "rejected_steps": ("omega", self.rejected),
                 "rhs_evaluations": ("omega", self.nfev),
@@ -353,21 +378,25 @@ class TransmissibilityResult:
 
 # ------------------------------------------------------------------ building
 def _harmonics(run: SteadyStateRun, period: np.ndarray):
-    """Harmonic lines of the transmitted force on a common grid of orders k/L."""
-    ns = run.samples_per_period
+    """Harmonic lines of the transmitted force on a common grid of orders k/L.
+
+    Orders above half a point's samples per period are not resolved there: NaN.
+    """
+    ns_all = run.samples_per_period
     found = [int(p) for p in period if p > 0]
     L = 1
     for p in found:
         L = L * p // math.gcd(L, p)
     if L > 24:  # a grid this fine is unreadable; fall back to integer orders
         L = 1
-    H = ns // 2
+    H = int(np.max(ns_all)) // 2
     orders = np.arange(H * L + 1) / L
     F = run.omega.size
     out = np.full((F, orders.size, 3), np.nan)
     for i in range(F):
         if run.n_windows[i] < 1 or run.status[i] in _FAILED:
             continue
+        ns = int(ns_all[i])
         P = int(run.window_periods[i])
         p = int(period[i]) if period[i] > 0 else P
         m = max(P // p, 1)
@@ -381,8 +410,9 @@ def _harmonics(run: SteadyStateRun, period: np.ndarray):
         b = np.arange(X.shape[0])
         k = np.rint(b * L / (m * p)).astype(int)
         keep = k < orders.size
-        pw = np.zeros((orders.size, 3))
-        np.add.at(pw, k[keep], amp[keep] ** 2)
+        pw = np.stack([np.bincount(k[keep], weights=amp[keep, d] ** 2, minlength=orders.size)
+                       for d in range(3)], axis=1)
+        pw[orders > ns // 2] = np.nan
         out[i] = np.sqrt(pw)
     return orders, out
 
@@ -408,6 +438,12 @@ def _message(res_db, run, ref, omega, converged, periodic, spread):
         if idx.size:
             parts.append(f"{idx.size} {STATUS_NAMES[code]} (Omega {_fmt_list(omega[idx])}): "
                          "T is NaN there")
+    alias = np.where(np.isin(st, _FAILED), np.nan, run.aliasing_db)
+    coarse = np.flatnonzero(alias > run.settings.tol_db)
+    if coarse.size:
+        parts.append(f"{coarse.size} with T from the even and odd samples differing by more "
+                     f"than tol_db (up to {np.nanmax(alias[coarse]):.2g} dB; Omega "
+                     f"{_fmt_list(omega[coarse])}): raise samples_per_period or band_factor")
     noref = [DIRECTIONS[d] for d in range(3) if np.all(ref[:, d] == 0)]
     if noref:
         parts.append("T_" + ", T_".join(noref) + " NaN: the excitation has no force "
@@ -431,25 +467,28 @@ def _build(run: SteadyStateRun) -> TransmissibilityResult:
         db = np.where(ref > 0, 20 * np.log10(rms / np.where(ref > 0, ref, 1.0)), np.nan)
         win_db = 20 * np.log10(run.window_rms / np.where(ref > 0, ref, 1.0)[:, None, :])
     db[failed] = np.nan
-    spread = np.full((F, 3), np.nan)
-    for i in range(F):
-        nw = int(run.n_windows[i])
-        if nw >= 2 and not failed[i]:
-            first = 1 if nw >= 3 else 0
-            seg = win_db[i, first:nw]
-            spread[i] = np.nanmax(seg, axis=0) - np.nanmin(seg, axis=0)
+    # spread over the windows after the first (all windows when there are only two)
+    nw = run.n_windows[:, None]
+    k = np.arange(win_db.shape[1])[None, :]
+    first = np.where(nw >= 3, 1, 0)
+    inside = ((k >= first) & (k < nw))[..., None]
+    with np.errstate(invalid="ignore"):
+        hi = np.max(np.where(inside, win_db, -np.inf), axis=1)
+        lo = np.min(np.where(inside, win_db, np.inf), axis=1)
+    spread = np.where(((run.n_windows >= 2) & ~failed)[:, None], hi - lo, np.nan)
     spread[:, ~np.any(ref > 0, axis=0)] = np.nan
     period = np.where(failed, 0, run.period)
     periodic = period > 0
     converged = run.status == _core.CONVERGED
-    orders, harm = _harmonics(run, period)
     iso = run.isolator_rms.copy()
     iso[failed] = np.nan
+    alias = run.aliasing_db.copy()
+    alias[failed] = np.nan
     message = _message(db, run, ref, run.omega, converged, periodic, spread)
     return TransmissibilityResult(
         omega=run.omega, db=db, converged=converged, periodic=periodic, period=period,
         spread_db=spread, status=run.status_names, isolator_rms=iso,
-        harmonic_orders=orders, harmonics=harm, steps=run.steps, rejected=run.rejected,
+        aliasing_db=alias, steps=run.steps, rejected=run.rejected,
         nfev=run.nfev, sample_evals=run.sample_evals, transient_time=run.transient_time,
         window_time=run.window_time, n_windows=run.n_windows, protocol=run.protocol,
         solver=run.solver, settings=run.settings, message=message, run=run)

@@ -23,6 +23,7 @@ import numpy as np
 from .laws import KIND_POLYNOMIAL, axis_force, law_params_at, other_law_force_p, polynomial_force
 
 __all__ = [
+    "generalized_sums",
     "generalized_force",
     "generalized_and_transmitted_force",
     "local_isolator_forces",
@@ -31,8 +32,11 @@ __all__ = [
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _generalized_sums(q, qd, B, kind, params, damp):
+def generalized_sums(q, qd, B, kind, params, damp):
     """``sum_i B_i^T f_i`` as six scalars: the one loop behind the force kernels.
+
+    Inlined into its callers: a compiled call with this many array arguments costs
+    ~200 ns, more than the whole sum for the paper's raft (~80 ns).
 
     Polynomial axes are evaluated in a first pass free of calls; other laws, if any, in a
     second pass through :func:`~hslds.model.laws.other_law_force_p`. Together this is
@@ -50,7 +54,7 @@ def _generalized_sums(q, qd, B, kind, params, damp):
             u = 0.0
             for j in range(6):
                 u += B[i, a, j] * q[j]
-            f, _ = polynomial_force(params[i, a], u)
+            f, _ = polynomial_force(params, i, a, u)
             c = damp[i, a]
             if c != 0.0:
                 # undamped axes (e.g. the integrator's split RHS, where all damping is
@@ -86,10 +90,10 @@ def _generalized_sums(q, qd, B, kind, params, damp):
     return g0, g1, g2, g3, g4, g5
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def generalized_force(q, qd, B, kind, params, damp, out):
     """``out[:] = sum_i G_i^T T_i^T f_i(q, qd)`` (everything in Eq. 1 but M q'' and F)."""
-    g0, g1, g2, g3, g4, g5 = _generalized_sums(q, qd, B, kind, params, damp)
+    g0, g1, g2, g3, g4, g5 = generalized_sums(q, qd, B, kind, params, damp)
     out[0] = g0
     out[1] = g1
     out[2] = g2
@@ -123,7 +127,7 @@ def local_isolator_forces(q, qd, B, kind, params, damp, u_out, f_out, k_out):
             for j in range(6):
                 u += B[i, a, j] * q[j]
                 du += B[i, a, j] * qd[j]
-            f, k = axis_force(kind[i, a], params[i, a], u)
+            f, k = axis_force(kind[i, a], params, i, a, u)
             u_out[i, a] = u
             f_out[i, a] = f + damp[i, a] * du
             k_out[i, a] = k
@@ -141,7 +145,7 @@ def tangent_stiffness(q, B, kind, params, K):
             u = 0.0
             for j in range(6):
                 u += B[i, a, j] * q[j]
-            _, k = axis_force(kind[i, a], params[i, a], u)
+            _, k = axis_force(kind[i, a], params, i, a, u)
             for r in range(6):
                 br = B[i, a, r] * k
                 for c in range(6):

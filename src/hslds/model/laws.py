@@ -35,7 +35,7 @@ __all__ = [
 ]
 
 #: length of the parameter vector of every compiled law (law_params_at and
-#: other_law_force spell out these 8 entries)
+#: other_law_force_p spell out these 8 entries)
 N_PARAMS = 8
 #: highest polynomial power a PolynomialLaw may have
 MAX_POWER = N_PARAMS - 1
@@ -46,16 +46,22 @@ KIND_THREE_SPRING = 2
 
 
 @numba.njit(cache=True, fastmath=False, inline="always")
-def polynomial_force(params, u):
-    # f = sum_k params[k] u^k (k = 1..deg), Horner form; tangent alongside. params[0] holds
-    # the highest non-zero power deg (0: the zero law), so a linear or cubic law costs only
+def polynomial_force(params, i, a, u):
+    """Force and tangent of the polynomial law of entry ``(i, a)`` of the lowered array.
+
+    ``params`` is the ``(N, 3, N_PARAMS)`` lowered parameter array; it is indexed in
+    place, never sliced: a slice ``params[i, a]`` is an array view that numba builds
+    (with reference counting) on every call, which tripled the cost of the force kernel.
+    """
+    # f = sum_k p[k] u^k (k = 1..deg), Horner form; tangent alongside. p[0] holds the
+    # highest non-zero power deg (0: the zero law), so a linear or cubic law costs only
     # its own terms (this halves the kernel's cost for the paper's raft).
     f = 0.0
     df = 0.0
-    deg = int(params[0])
+    deg = int(params[i, a, 0])
     for k in range(deg, 0, -1):
         df = df * u + f
-        f = f * u + params[k]
+        f = f * u + params[i, a, k]
     return f * u, f + u * df
 
 
@@ -100,22 +106,18 @@ def other_law_force_p(kind, p, u):
 
 
 @numba.njit(cache=True, inline="always")
-def other_law_force(kind, params, u):
-    """Force and tangent of the non-polynomial laws, ``params`` shape (N_PARAMS,)."""
-    return other_law_force_p(kind, (params[0], params[1], params[2], params[3], params[4],
-                                    params[5], params[6], params[7]), u)
-
-
-@numba.njit(cache=True, inline="always")
-def axis_force(kind, params, u):
-    """Force and tangent stiffness of one law at deflection ``u`` (compiled).
+def axis_force(kind, params, i, a, u):
+    """Force and tangent stiffness of the law of isolator ``i``, local axis ``a`` (compiled).
 
     Parameters
     ----------
     kind : int
-        Law code (``KIND_*``).
-    params : ndarray, shape (N_PARAMS,)
-        The law's lowered parameters.
+        Law code (``KIND_*``) of that entry.
+    params : ndarray, shape (N, 3, N_PARAMS)
+        Lowered parameters of all isolators (``System.arrays``); a single law's vector
+        ``p`` is evaluated as ``axis_force(kind, p.reshape(1, 1, -1), 0, 0, u)``.
+    i, a : int
+        Isolator and local axis.
     u : float
         Deflection along the axis [m, or paper length units].
 
@@ -125,8 +127,8 @@ def axis_force(kind, params, u):
         Force [N] and tangent stiffness df/du [N/m].
     """
     if kind == KIND_POLYNOMIAL:
-        return polynomial_force(params, u)
-    return other_law_force(kind, params, u)
+        return polynomial_force(params, i, a, u)
+    return other_law_force_p(kind, law_params_at(params, i, a), u)
 
 
 class ForceLaw:
@@ -158,16 +160,16 @@ class ForceLaw:
     @property
     def linear_stiffness(self) -> float:
         """Tangent stiffness at zero deflection [N/m]."""
-        return float(axis_force(self.kind, self.lower(), 0.0)[1])
+        return float(axis_force(self.kind, self.lower().reshape(1, 1, -1), 0, 0, 0.0)[1])
 
     def __call__(self, u):
         """Force and tangent stiffness at deflection(s) ``u`` (compiled path)."""
         u = np.asarray(u, dtype=float)
-        p = self.lower()
+        p = self.lower().reshape(1, 1, -1)
         f = np.empty_like(u)
         k = np.empty_like(u)
         for idx in np.ndindex(u.shape):
-            f[idx], k[idx] = axis_force(self.kind, p, float(u[idx]))
+            f[idx], k[idx] = axis_force(self.kind, p, 0, 0, float(u[idx]))
         return f, k
 
 

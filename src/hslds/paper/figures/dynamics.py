@@ -384,8 +384,10 @@ def _provenance(results, protocol, solver, settings, params):
         "tol_db": settings.tol_db,
         "samples_per_period": settings.samples_per_period,
         "max_windows": settings.max_windows,
-        "transient": results[0].run.decay.note + "; transient ln(1/delta)/rate, delta = "
+        "transient": results[0].run.decay.note + "; settling ln(1/delta)/rate before the "
+                     "earliest reportable window, delta = "
                      f"10^(tol_db/20)-1 = {settings.residual_fraction:.3g}",
+        "band_factor": settings.band_factor,
         "transient_time_range": [float(min(r.transient_time.min() for r in results)),
                                  float(max(r.transient_time.max() for r in results))],
         "window_time_range": [float(min(r.window_time.min() for r in results)),

@@ -31,13 +31,14 @@ NOT_RUN = 6          #: not computed (interrupted before this point's chunk ran)
 
 METHOD_DP5 = 0
 METHOD_RK4 = 1
+LOG_1E_4 = math.log(1e-4)
 
 # counts[] layout
 C_STATUS, C_STEPS, C_REJECTED, C_NFEV, C_WINDOWS, C_PERIOD, C_NSAMP, C_NSTROBE = range(8)
 N_COUNTS = 8
 # info[] layout
-I_TEND, I_HLAST, I_STROBE_DIST, I_RESIDUAL_DB, I_TWIN0, I_SAMPLE_FEV = range(6)
-N_INFO = 6
+I_TEND, I_HLAST, I_STROBE_DIST, I_RESIDUAL_DB, I_TWIN0, I_SAMPLE_FEV, I_ALIAS_DB = range(7)
+N_INFO = 7
 
 # ------------------------------------------------- Dormand-Prince 5(4) tableau
 # Dormand & Prince (1980); dense output coefficients as in Hairer, Norsett & Wanner,
@@ -66,30 +67,53 @@ _DP_P = np.array([
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _accel(t, q, v, Minv, L, B, T, kind, params, damp, Ar, Ai, omega, gen, trans, Kv, s):
-    """``Kv[s] = M^-1 (F(t) - R(q, v))``, ``F(t) = Re(A e^{i Omega t})`` (paper Eq. 1, 11).
+def _restoring(q, v, L, B, kind, params, damp):
+    """``R(q, v) = L (q, v) + kernel(q, v)`` as six scalars (paper Eq. 1 without M q'', F).
 
-    ``R = L (q, v) + kernel(q, v)``: the kernel runs on the (possibly reduced) lowered
-    arrays, ``L`` (6, 12) holds the linear part extracted from the same kernel (zero when
-    the full arrays are used).
-
-    Inlined into the step loop, like the model kernel it calls, and compiled with
-    ``error_model="numpy"``: no call that may raise remains on the hot path, so numba
-    keeps no reference counting of the many array arguments per evaluation.
+    The model kernel runs on the (possibly reduced) lowered arrays; ``L`` (6, 12) holds
+    the linear part extracted from the same kernel (zero when the full arrays are used).
+    ``R[:3]`` is the total force on the foundation (Eq. 13): the first three columns of
+    every ``G_i`` are the identity.
     """
-    c = math.cos(omega * t)
-    sn = math.sin(omega * t)
-    kernels.generalized_and_transmitted_force(q, v, B, T, kind, params, damp, gen, trans)
+    r0, r1, r2, r3, r4, r5 = kernels.generalized_sums(q, v, B, kind, params, damp)
+    for j in range(6):
+        x = q[j]
+        r0 += L[0, j] * x
+        r1 += L[1, j] * x
+        r2 += L[2, j] * x
+        r3 += L[3, j] * x
+        r4 += L[4, j] * x
+        r5 += L[5, j] * x
+    for j in range(6):
+        x = v[j]
+        r0 += L[0, 6 + j] * x
+        r1 += L[1, 6 + j] * x
+        r2 += L[2, 6 + j] * x
+        r3 += L[3, 6 + j] * x
+        r4 += L[4, 6 + j] * x
+        r5 += L[5, 6 + j] * x
+    return r0, r1, r2, r3, r4, r5
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _accel(c, sn, q, v, Minv, L, B, kind, params, damp, Ar, Ai, Kv, s):
+    """``Kv[s] = M^-1 (F(t) - R(q, v))``, ``F(t) = Re(A e^{i Omega t}) = Ar c - Ai sn``.
+
+    ``c, sn = cos(Omega t), sin(Omega t)`` come from the caller, which evaluates them
+    once per distinct stage time. Inlined into the step loop, like the model kernel it
+    calls, and compiled with ``error_model="numpy"``: no call that may raise remains on
+    the hot path, so numba keeps no reference counting of the array arguments.
+    """
+    r0, r1, r2, r3, r4, r5 = _restoring(q, v, L, B, kind, params, damp)
+    e0 = Ar[0] * c - Ai[0] * sn - r0
+    e1 = Ar[1] * c - Ai[1] * sn - r1
+    e2 = Ar[2] * c - Ai[2] * sn - r2
+    e3 = Ar[3] * c - Ai[3] * sn - r3
+    e4 = Ar[4] * c - Ai[4] * sn - r4
+    e5 = Ar[5] * c - Ai[5] * sn - r5
     for r in range(6):
-        lin = 0.0
-        for j in range(6):
-            lin += L[r, j] * q[j] + L[r, 6 + j] * v[j]
-        gen[r] += lin
-    for r in range(6):
-        acc = 0.0
-        for j in range(6):
-            acc += Minv[r, j] * (Ar[j] * c - Ai[j] * sn - gen[j])
-        Kv[s, r] = acc
+        Kv[s, r] = (Minv[r, 0] * e0 + Minv[r, 1] * e1 + Minv[r, 2] * e2 + Minv[r, 3] * e3
+                    + Minv[r, 4] * e4 + Minv[r, 5] * e5)
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
@@ -146,8 +170,44 @@ def _detect_period(strobe, m0, m1, kmax, scale, tol):
     return 0, best
 
 
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _mean_square_db(a, b):
+    """``|10 log10(a / b)|`` of two mean squares [dB] (0 when either is zero)."""
+    if a > 0.0 and b > 0.0:
+        return abs(10.0 * math.log10(a / b))
+    return 0.0
+
+
 @numba.njit(cache=True, error_model="numpy")
-def integrate_point(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, params, damp,
+def _isolator_rms(wbuf, n, B, T, kind, params, damp, iso_rms):
+    """RMS force of each isolator on the foundation (global axes) over ``wbuf[:n]`` states.
+
+    Runs once per point, on the states sampled in its final window, so the per-isolator
+    forces are not evaluated in windows that turn out not to be the last.
+    """
+    n_iso = B.shape[0]
+    q = np.empty(6)
+    v = np.empty(6)
+    u_l = np.empty((n_iso, 3))
+    f_l = np.empty((n_iso, 3))
+    k_l = np.empty((n_iso, 3))
+    acc = np.zeros((n_iso, 3))
+    for m in range(n):
+        for r in range(6):
+            q[r] = wbuf[m, r]
+            v[r] = wbuf[m, 6 + r]
+        kernels.local_isolator_forces(q, v, B, kind, params, damp, u_l, f_l, k_l)
+        for i in range(n_iso):
+            for d in range(3):
+                g = T[i, 0, d] * f_l[i, 0] + T[i, 1, d] * f_l[i, 1] + T[i, 2, d] * f_l[i, 2]
+                acc[i, d] += g * g
+    for i in range(n_iso):
+        for d in range(3):
+            iso_rms[i, d] = math.sqrt(acc[i, d] / n)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def integrate_point(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, params, damp,
                     Ar, Ai, omega, y0,
                     n_transient, P, n_samp, n_win_min, n_win_max,
                     rtol, atol, decay_rate, relax_max, h_init, h_max, max_steps,
@@ -157,15 +217,17 @@ def integrate_point(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, 
 
     Time runs from 0 over ``n_transient`` whole periods of transient, then windows of
     ``P`` whole periods each (at least ``n_win_min``, at most ``n_win_max``), sampled at
-    ``n_samp`` uniform phases per period with the dense output. The loop stops at the
-    end of the first window that (i) agrees with the previous one within ``tol_db``
+    ``n_samp`` (even) uniform phases per period with the dense output. The loop stops at
+    the end of the first window that (i) agrees with the previous one within ``tol_db``
     after extrapolating the residual transient with ``decay_rate`` and (ii) closes a
-    periodic stroboscopic map (period k <= P). See the package docstring for outputs.
+    periodic stroboscopic map (period k <= P). The transmitted force at a sample is the
+    translational part of the restoring force (Eq. 13); the per-isolator forces are
+    evaluated once, on the sampled states of the final window. See the package
+    docstring for the outputs.
     """
     period = 2.0 * math.pi / omega
     dt_s = period / n_samp
     t_w0 = n_transient * period
-    n_iso = B.shape[0]
     win_len = P * period
     conv_factor = 1.0 - math.exp(-decay_rate * win_len) if decay_rate > 0 else 1.0
     nsw = P * n_samp  # samples per window
@@ -181,21 +243,19 @@ def integrate_point(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, 
     vs = np.empty(6)
     qd = np.empty(6)
     vd = np.empty(6)
-    gen = np.empty(6)
-    trans = np.empty(3)
-    u_l = np.empty((n_iso, 3))
-    f_l = np.empty((n_iso, 3))
-    k_l = np.empty((n_iso, 3))
+    wbuf = np.empty((nsw, 12))  # sampled states of the window being accumulated
     win_sum = np.zeros(3)
-    iso_sum = np.zeros((n_iso, 3))
+    win_even = np.zeros(3)      # mean squares over the even / odd samples: the
+    win_odd = np.zeros(3)       # aliasing check of the final window
     st_sum = np.zeros(12)
     scale = np.ones(12)
     peak = np.zeros(12)
+    any_ref = ref[0] + ref[1] + ref[2] > 0.0
 
     t = 0.0
     for r in range(6):
         Kq[0, r] = v[r]
-    _accel(t, q, v, Minv, L, Bn, Tn, kindn, paramsn, dampn, Ar, Ai, omega, gen, trans, Kv, 0)
+    _accel(1.0, 0.0, q, v, Minv, L, Bn, kindn, paramsn, dampn, Ar, Ai, Kv, 0)
     nfev = 1
     sample_fev = 0
     h = h_init
@@ -210,8 +270,9 @@ def integrate_point(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, 
     period_k = 0
     dist = np.inf
     resid = np.inf
+    alias = np.nan
     err = 0.0
-    err_old = 1e-4
+    log_err_old = LOG_1E_4
     h_min = 1e-12 * period
 
     while True:
@@ -233,7 +294,12 @@ def integrate_point(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, 
         # each inlined copy of the RHS costs compile time.
         # DP5: stages 1-6 (stage 6 = 5th-order solution, FSAL point). Classical RK4,
         # Kq/Kv rows: 0 = f(t, y), 1-3 stages, 4 = f(t+h, y_new), 5 = y_new.
+        # The excitation's cos/sin are evaluated once per distinct stage time (DP5
+        # stages 5 and 6, RK4 stages 2, 3 and 3, 4 share theirs).
         n_st = 6 if method == METHOD_DP5 else 4
+        tc_prev = -1.0
+        cs = 1.0
+        sn = 0.0
         for st in range(1, n_st + 1):
             if method == METHOD_DP5:
                 tc = _DP_C[st]
@@ -261,8 +327,11 @@ def integrate_point(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, 
                     Kv[5, r] = vs[r]
             for r in range(6):
                 Kq[st, r] = vs[r]
-            _accel(t + tc * h, qs, vs, Minv, L, Bn, Tn, kindn, paramsn, dampn,
-                   Ar, Ai, omega, gen, trans, Kv, st)
+            if tc != tc_prev:
+                cs = math.cos(omega * (t + tc * h))
+                sn = math.sin(omega * (t + tc * h))
+                tc_prev = tc
+            _accel(cs, sn, qs, vs, Minv, L, Bn, kindn, paramsn, dampn, Ar, Ai, Kv, st)
         nfev += n_st
         if method == METHOD_DP5:
             # qs, vs now hold the 5th-order solution (stage 7 = FSAL point)
@@ -304,22 +373,23 @@ def integrate_point(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, 
             if theta < 0.0:
                 theta = 0.0
             _sample(theta, h, method, q, v, Kq, Kv, qd, vd)
-            kernels.local_isolator_forces(qd, vd, B, kind, params, damp, u_l, f_l, k_l)
+            f0, f1, f2, _, _, _ = _restoring(qd, vd, L, Bn, kindn, paramsn, dampn)
             sample_fev += 1
             sw = s - w * nsw
-            for d in range(3):
-                trans[d] = 0.0
-            for i in range(n_iso):
-                for d in range(3):
-                    g = 0.0
-                    for a in range(3):
-                        g += T[i, a, d] * f_l[i, a]
-                    iso_sum[i, d] += g * g
-                    trans[d] += g
-            for d in range(3):
-                win_sum[d] += trans[d] * trans[d]
-                samples[sw, d] = trans[d]
+            samples[sw, 0] = f0
+            samples[sw, 1] = f1
+            samples[sw, 2] = f2
+            if sw % 2 == 0:
+                win_even[0] += f0 * f0
+                win_even[1] += f1 * f1
+                win_even[2] += f2 * f2
+            else:
+                win_odd[0] += f0 * f0
+                win_odd[1] += f1 * f1
+                win_odd[2] += f2 * f2
             for r in range(6):
+                wbuf[sw, r] = qd[r]
+                wbuf[sw, 6 + r] = vd[r]
                 st_sum[r] += qd[r] * qd[r]
                 st_sum[6 + r] += vd[r] * vd[r]
             if s % n_samp == 0:
@@ -360,25 +430,29 @@ def integrate_point(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, 
             for r in range(6):
                 strobe[m, r] = q[r]
                 strobe[m, 6 + r] = v[r]
+            big = 0.0
             for d in range(3):
+                win_sum[d] = win_even[d] + win_odd[d]
                 win_rms[w, d] = math.sqrt(win_sum[d] / nsw)
-                win_sum[d] = 0.0
-            for i in range(n_iso):
-                for d in range(3):
-                    iso_rms[i, d] = math.sqrt(iso_sum[i, d] / nsw)
-                    iso_sum[i, d] = 0.0
+                big = max(big, win_rms[w, d])
+            # aliasing check: RMS from the even against the odd samples (each a uniform
+            # grid of n_samp / 2 per period) of the directions that are measured
+            alias = 0.0
+            for d in range(3):
+                use = ref[d] > 0.0 if any_ref else True
+                if use and win_rms[w, d] > 1e-12 * big:
+                    alias = max(alias, _mean_square_db(win_even[d], win_odd[d]))
+                win_even[d] = 0.0
+                win_odd[d] = 0.0
             for c in range(12):
                 state_rms[c] = math.sqrt(st_sum[c] / nsw)
                 st_sum[c] = 0.0
             w += 1
             if w >= 2:
                 # residual transient in dB, extrapolated from the change between windows
-                big = 0.0
-                for d in range(3):
-                    big = max(big, win_rms[w - 1, d])
                 resid = 0.0
                 for d in range(3):
-                    use = ref[d] > 0.0 if ref[0] + ref[1] + ref[2] > 0.0 else True
+                    use = ref[d] > 0.0 if any_ref else True
                     a1 = win_rms[w - 1, d]
                     a0 = win_rms[w - 2, d]
                     if use and a1 > 1e-12 * big and a0 > 1e-12 * big:
@@ -408,14 +482,17 @@ def integrate_point(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, 
             # PI step-size control with Hairer's DOPRI5 constants (beta = 0.04): fewer
             # rejections where the step is limited by stability rather than accuracy
             base = h_try if last else h
-            e = max(err, 1e-10)
-            grow = 0.9 * e ** -0.17 * err_old ** 0.04
-            err_old = max(e, 1e-4)
+            log_e = math.log(max(err, 1e-10))
+            grow = 0.9 * math.exp(-0.17 * log_e + 0.04 * log_err_old)  # 0.9 e^-.17 e_old^.04
+            log_err_old = max(log_e, LOG_1E_4)
             if prev_rejected:
                 grow = min(grow, 1.0)
             h = base * min(10.0, max(0.2, grow))
             prev_rejected = False
 
+    if status <= NOT_CONVERGED and w > 0:
+        # the window just completed is the final one: per-isolator RMS forces
+        _isolator_rms(wbuf, nsw, B, T, kind, params, damp, iso_rms)
     counts[C_STATUS] = status
     counts[C_STEPS] = steps
     counts[C_REJECTED] = rejected
@@ -432,11 +509,12 @@ def integrate_point(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, 
     info[I_STROBE_DIST] = dist
     info[I_RESIDUAL_DB] = resid
     info[I_TWIN0] = t_w0
-    info[I_SAMPLE_FEV] = sample_fev
+    info[I_SAMPLE_FEV] = sample_fev + (nsw if status <= NOT_CONVERGED and w > 0 else 0)
+    info[I_ALIAS_DB] = alias
 
 
 @numba.njit(cache=True, parallel=True)
-def run_points(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, params, damp,
+def run_points(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, params, damp,
                Ar, Ai, omega, y0,
                n_transient, P, n_samp, n_win_min, n_win_max,
                rtol, atol, decay_rate, relax_max, h_init, h_max, max_steps,
@@ -444,9 +522,9 @@ def run_points(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, param
                counts, win_rms, samples, iso_rms, strobe, state_rms, y_end, info):
     """Independent frequency points in parallel (``numba.prange``); leading axis = point."""
     for i in numba.prange(omega.shape[0]):
-        integrate_point(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, params,
+        integrate_point(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, params,
                         damp, Ar[i], Ai[i], omega[i], y0[i],
-                        n_transient[i], P[i], n_samp, n_win_min, n_win_max,
+                        n_transient[i], P[i], n_samp[i], n_win_min, n_win_max,
                         rtol, atol[i], decay_rate, relax_max, h_init[i], h_max[i], max_steps,
                         bound_q[i], bound_v[i], ref[i], tol_db, periodic_tol,
                         counts[i], win_rms[i], samples[i], iso_rms[i], strobe[i],
@@ -454,7 +532,7 @@ def run_points(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, param
 
 
 @numba.njit(cache=True, nogil=True)
-def run_sweep(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, params, damp,
+def run_sweep(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, params, damp,
               Ar, Ai, omega, y_start,
               n_transient, P, n_samp, n_win_min, n_win_max,
               rtol, atol, decay_rate, relax_max, h_init, h_max, max_steps,
@@ -468,9 +546,9 @@ def run_sweep(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, params
     """
     y = y_start.copy()
     for i in range(omega.shape[0]):
-        integrate_point(method, Minv, L, Bn, Tn, kindn, paramsn, dampn, B, T, kind, params,
+        integrate_point(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, params,
                         damp, Ar[i], Ai[i], omega[i], y,
-                        n_transient[i], P[i], n_samp, n_win_min, n_win_max,
+                        n_transient[i], P[i], n_samp[i], n_win_min, n_win_max,
                         rtol, atol[i], decay_rate, relax_max, h_init[i], h_max[i], max_steps,
                         bound_q[i], bound_v[i], ref[i], tol_db, periodic_tol,
                         counts[i], win_rms[i], samples[i], iso_rms[i], strobe[i],

@@ -101,6 +101,7 @@ def _integrate_one(system, solver, Minv, Ar, Ai, omega, y0, n_tr, P, n_samp, set
         forces = system.isolator_forces(q, v, method=physics)  # (nsw, N, 3)
         trans = forces.sum(axis=1)
         res["win_rms"][w] = np.sqrt(np.mean(trans**2, axis=0))
+        res["alias"] = _aliasing_db(trans, ref)
         res["iso_rms"][:] = np.sqrt(np.mean(forces**2, axis=0))
         res["state_rms"][:] = np.sqrt(np.mean(Y**2, axis=1))
         res["samples"][:] = trans
@@ -127,6 +128,16 @@ def _integrate_one(system, solver, Minv, Ar, Ai, omega, y0, n_tr, P, n_samp, set
     return _pack(res, status, counters, w, k, y, t, dist, resid, t_w0, nsw)
 
 
+def _aliasing_db(trans, ref):
+    """RMS from the even against the odd samples, largest over measured directions [dB]."""
+    even = np.mean(trans[0::2] ** 2, axis=0)
+    odd = np.mean(trans[1::2] ** 2, axis=0)
+    rms = np.sqrt(0.5 * (even + odd))
+    use = (ref > 0) if np.any(ref > 0) else np.ones(3, dtype=bool)
+    use &= (rms > 1e-12 * rms.max()) & (even > 0) & (odd > 0)
+    return float(np.max(np.abs(10 * np.log10(even[use] / odd[use])), initial=0.0))
+
+
 def _pack(res, status, counters, w, k, y, t, dist, resid, t_w0, nsw=0):
     res.update(status=status, steps=counters["steps"], nfev=counters["nfev"], n_windows=w,
                period=k, y_end=y, t_end=t, strobe_distance=dist, residual_db=resid,
@@ -141,7 +152,8 @@ def run_reference_chunk(idx, solver, sweep, y_carry, Minv, *, system, w, Ar, Ai,
     for i in idx:
         start = y_prev if sweep else y0[i]
         r = _integrate_one(system, solver, Minv, Ar[i], Ai[i], float(w[i]), start, int(n_tr[i]),
-                           int(P[i]), n_samp, settings, ref[i], bound_q[i], bound_v[i], rate)
+                           int(P[i]), int(n_samp[i]), settings, ref[i], bound_q[i], bound_v[i],
+                           rate)
         c = out["counts"][i]
         c[_core.C_STATUS] = r["status"]
         c[_core.C_STEPS] = r["steps"]
@@ -149,7 +161,7 @@ def run_reference_chunk(idx, solver, sweep, y_carry, Minv, *, system, w, Ar, Ai,
         c[_core.C_NFEV] = r["nfev"]
         c[_core.C_WINDOWS] = r["n_windows"]
         c[_core.C_PERIOD] = r["period"]
-        c[_core.C_NSAMP] = int(P[i]) * n_samp
+        c[_core.C_NSAMP] = int(P[i]) * int(n_samp[i])
         c[_core.C_NSTROBE] = r["n_windows"] * int(P[i]) + 1 if r["n_windows"] else 0
         out["win_rms"][i] = r["win_rms"]
         ns = r["samples"].shape[0]
@@ -166,5 +178,6 @@ def run_reference_chunk(idx, solver, sweep, y_carry, Minv, *, system, w, Ar, Ai,
         info[_core.I_RESIDUAL_DB] = r["residual_db"]
         info[_core.I_TWIN0] = r["t_w0"]
         info[_core.I_SAMPLE_FEV] = r["sample_evals"]
+        info[_core.I_ALIAS_DB] = r.get("alias", np.nan)
         if sweep:
             y_prev = np.zeros(12) if r["status"] >= _core.DIVERGED else r["y_end"]

@@ -71,17 +71,27 @@ class SteadyStateSettings:
         length (residual transient of relative size ``delta = 10^(tol_db/20) - 1``) and
         the convergence test between successive windows.
     samples_per_period : int
-        Uniform-phase samples of the forces per excitation period (dense output). RMS
-        over whole periods of a band-limited periodic signal is exact for harmonics
-        below half this number.
+        Least number of uniform-phase samples of the forces per excitation period (dense
+        output; even). RMS over whole periods of a periodic signal is exact for its
+        harmonics below half the number of samples per period.
+    band_factor : float
+        The samples also resolve every frequency below ``band_factor`` times the highest
+        natural frequency of the system linearised at rest: at point ``Omega`` the
+        samples per period are ``max(samples_per_period, 2 ceil(band_factor omega_max /
+        Omega) + 2)`` (even). At low excitation frequency the response rings at the
+        natural frequencies, a high harmonic of ``Omega``, and a fixed count per period
+        would alias it.
     min_windows, max_windows : int
-        Number of RMS windows after the transient (at least 2 to compare).
+        Number of RMS windows (at least 2 to compare). T is reported from the last one,
+        so the earliest window that can be reported is window ``min_windows``.
     transient_time : float or None
-        Transient length [time units]. ``None``: ``ln(1/delta) / rate`` with ``rate``
-        from :func:`slowest_decay_rate`, rounded up to whole periods.
+        Settling time before the earliest reportable window [time units]: the windows
+        before it only serve the comparison, so the integration starts sampling
+        ``(min_windows - 1)`` windows earlier. ``None``: ``ln(1/delta) / rate`` with
+        ``rate`` from :func:`slowest_decay_rate`. Whole periods, rounded up.
     window_time : float or None
-        Target window length [time units]. ``None``: ``1 / rate`` (one e-fold of the
-        slowest transient), rounded up to whole periods (at least one).
+        Target window length [time units]. ``None``: ``1 / (2 rate)`` (half an e-fold
+        of the slowest transient), rounded up to whole periods (at least one).
     max_window_periods : int
         Upper bound on periods per window (high frequencies).
     periodic_tol : float
@@ -99,9 +109,10 @@ class SteadyStateSettings:
     """
 
     tol_db: float = 0.01
-    samples_per_period: int = 32
+    samples_per_period: int = 16
+    band_factor: float = 4.0
     min_windows: int = 2
-    max_windows: int = 8
+    max_windows: int = 16
     transient_time: float | None = None
     window_time: float | None = None
     max_window_periods: int = 64
@@ -115,6 +126,11 @@ class SteadyStateSettings:
             if int(v) != v:
                 raise ValueError(f"parameter '{name}' = {v!r}: must be an integer")
         check_in_range("samples_per_period", self.samples_per_period, 4, 4096)
+        if self.samples_per_period % 2:
+            raise ValueError(f"parameter 'samples_per_period' = {self.samples_per_period!r}: "
+                             "must be even (the aliasing check splits the samples in two "
+                             "uniform halves)")
+        check_in_range("band_factor", self.band_factor, 0.0, 100.0)
         check_in_range("min_windows", self.min_windows, 2, 1000)
         check_in_range("max_windows", self.max_windows, self.min_windows, 1000)
         check_in_range("max_window_periods", self.max_window_periods, 1, 100000)
@@ -233,6 +249,11 @@ class SteadyStateRun:
     window_rms : (F, max_windows, 3) RMS of the transmitted force per window, global axes
     samples : (F, max P * samples_per_period, 3) transmitted force of the final window at
         uniform phases (``n_windows`` > 0 only)
+    samples_per_period : (F,) int, uniform-phase samples per excitation period
+    aliasing_db : (F,) RMS of the transmitted force from the even against the odd
+        samples of the final window, largest over the measured directions [dB]: each
+        half is a uniform grid of half the rate, so a small value shows the samples
+        resolve the response (the full-rate RMS is far more accurate than either half)
     isolator_rms : (F, N, 3) RMS force of each isolator on the foundation, final window
     strobe : (F, max_windows * max P + 1, 12) state ``(q, q')`` at every period boundary
         from the start of the first window
@@ -263,7 +284,8 @@ class SteadyStateRun:
     y_end: np.ndarray
     t_end: np.ndarray
     excitation_rms: np.ndarray
-    samples_per_period: int
+    samples_per_period: np.ndarray
+    aliasing_db: np.ndarray
     decay: DecayRate
     settings: SteadyStateSettings
     solver: TimeIntegrator
@@ -277,7 +299,12 @@ class SteadyStateRun:
 
     @property
     def transient_time(self) -> np.ndarray:
-        """Transient actually integrated before the first window [time units], (F,)."""
+        """Time integrated before the first window [time units], (F,).
+
+        The earliest reportable window (number ``min_windows``) starts
+        ``(min_windows - 1) * window_time`` later, after at least the settling time
+        ``settings.transient_time`` (default ``ln(1/delta) / rate``).
+        """
         return self.transient_periods * self.period_length
 
     @property
@@ -291,7 +318,7 @@ class SteadyStateRun:
 
     def final_samples(self, i: int) -> np.ndarray:
         """Transmitted force at the uniform phases of point i's final window, (n, 3)."""
-        n = int(self.window_periods[i]) * self.samples_per_period
+        n = int(self.window_periods[i]) * int(self.samples_per_period[i])
         return self.samples[i, :n]
 
 
@@ -303,6 +330,13 @@ def _linear_response(system, A, omega):
     M = np.asarray(system.mass_matrix)
     D = -(omega**2)[:, None, None] * M + 1j * omega[:, None, None] * C + K
     return np.linalg.solve(D, A[..., None])[..., 0]
+
+
+def samples_per_period(settings: SteadyStateSettings, omega, omega_max: float) -> np.ndarray:
+    """Uniform-phase samples per period at each frequency (even), see SteadyStateSettings."""
+    omega = np.asarray(omega, dtype=float)
+    band = 2 * np.ceil(settings.band_factor * omega_max / omega - 1e-9).astype(np.int64) + 2
+    return np.maximum(int(settings.samples_per_period), band).astype(np.int64)
 
 
 def _natural_frequency_max(system) -> float:
@@ -404,11 +438,12 @@ def steady_state(system: System, excitation: Excitation, omega, *, protocol: str
     delta = settings.residual_fraction
     t_tr = (math.log(1.0 / delta) / rate if settings.transient_time is None
             else settings.transient_time)
-    t_win = 1.0 / rate if settings.window_time is None else settings.window_time
-    n_tr = np.ceil(t_tr / period - 1e-9).astype(np.int64)
-    n_tr = np.maximum(n_tr, 0)
+    t_win = 0.5 / rate if settings.window_time is None else settings.window_time
     P = np.clip(np.ceil(t_win / period - 1e-9), 1, settings.max_window_periods).astype(np.int64)
-    n_samp = int(settings.samples_per_period)
+    # the settling time ends where the earliest reportable window begins; the windows
+    # before that one are compared with it, never reported
+    n_early = (int(settings.min_windows) - 1) * P
+    n_tr = np.maximum(np.ceil(t_tr / period - 1e-9).astype(np.int64) - n_early, 0)
 
     A = excitation.amplitude_at(w)  # (F, 6) complex
     Ar = np.ascontiguousarray(A.real)
@@ -422,6 +457,7 @@ def steady_state(system: System, excitation: Excitation, omega, *, protocol: str
     bound_q = settings.divergence_factor * q_scale
     bound_v = settings.divergence_factor * v_scale
     w_max = _natural_frequency_max(system)
+    n_samp = samples_per_period(settings, w, w_max)
 
     B, T, kind, params, damp = system.arrays
     Minv = np.ascontiguousarray(np.linalg.inv(np.asarray(system.mass_matrix)))
@@ -431,7 +467,7 @@ def steady_state(system: System, excitation: Excitation, omega, *, protocol: str
     out = dict(
         counts=np.zeros((F, _core.N_COUNTS), dtype=np.int64),
         win_rms=np.full((F, Wmax, 3), np.nan),
-        samples=np.full((F, Pmax * n_samp, 3), np.nan),
+        samples=np.full((F, int(np.max(P * n_samp)), 3), np.nan),
         iso_rms=np.full((F, n_iso, 3), np.nan),
         strobe=np.full((F, Wmax * Pmax + 1, 12), np.nan),
         state_rms=np.full((F, 12), np.nan),
@@ -487,7 +523,8 @@ def steady_state(system: System, excitation: Excitation, omega, *, protocol: str
             state_rms=out["state_rms"], residual_db=info[:, _core.I_RESIDUAL_DB].copy(),
             strobe_distance=info[:, _core.I_STROBE_DIST].copy(), y_end=out["y_end"],
             t_end=info[:, _core.I_TEND].copy(), excitation_rms=ref,
-            samples_per_period=n_samp, decay=decay, settings=settings, solver=solver,
+            samples_per_period=n_samp, aliasing_db=info[:, _core.I_ALIAS_DB].copy(),
+            decay=decay, settings=settings, solver=solver,
             protocol=protocol, elapsed_s=elapsed,
             extra={"transient_time_target": t_tr, "window_time_target": t_win,
                    "kernel_axes_per_rhs": lowered.n_kernel_axes,
@@ -551,9 +588,10 @@ def _run_compiled_chunk(idx, method, Minv, lowered, B, T, kind, params, damp, rt
 
     sub = {k: np.ascontiguousarray(v[idx]) for k, v in out.items()}
     lo = lowered
-    args = (method, Minv, lo.L, lo.B, lo.T, lo.kind, lo.params, lo.damp, B, T, kind, params,
+    args = (method, Minv, lo.L, lo.B, lo.kind, lo.params, lo.damp, B, T, kind, params,
             damp, Ar[idx], Ai[idx], w[idx])
-    rest = (n_tr[idx], P[idx], n_samp, int(settings.min_windows), int(settings.max_windows),
+    rest = (n_tr[idx], P[idx], n_samp[idx], int(settings.min_windows),
+            int(settings.max_windows),
             rtol, np.ascontiguousarray(atol[idx]), decay_rate, relax_max, h_init[idx],
             h_max[idx], max_steps, bound_q[idx], bound_v[idx], ref[idx],
             float(settings.tol_db), float(settings.periodic_tol))
