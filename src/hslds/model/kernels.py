@@ -51,11 +51,13 @@ def generalized_sums(q, qd, B, kind, params, damp):
             if kind[i, a] != KIND_POLYNOMIAL:
                 other = True
                 continue
+            c = damp[i, a]
+            if params[i, a, 0] == 0.0 and c == 0.0:
+                continue  # the zero law, undamped (free axes, the integrator's padding)
             u = 0.0
             for j in range(6):
                 u += B[i, a, j] * q[j]
             f, _ = polynomial_force(params, i, a, u)
-            c = damp[i, a]
             if c != 0.0:
                 # undamped axes (e.g. the integrator's split RHS, where all damping is
                 # in its linear part) skip the deflection rate

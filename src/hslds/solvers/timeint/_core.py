@@ -96,7 +96,7 @@ def _restoring(q, v, L, B, kind, params, damp):
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _accel(c, sn, q, v, Minv, L, B, kind, params, damp, Ar, Ai, Kv, s):
+def _accel(c, sn, q, v, Minv, m_diag, L, B, kind, params, damp, Ar, Ai, Kv, s):
     """``Kv[s] = M^-1 (F(t) - R(q, v))``, ``F(t) = Re(A e^{i Omega t}) = Ar c - Ai sn``.
 
     ``c, sn = cos(Omega t), sin(Omega t)`` come from the caller, which evaluates them
@@ -111,9 +111,18 @@ def _accel(c, sn, q, v, Minv, L, B, kind, params, damp, Ar, Ai, Kv, s):
     e3 = Ar[3] * c - Ai[3] * sn - r3
     e4 = Ar[4] * c - Ai[4] * sn - r4
     e5 = Ar[5] * c - Ai[5] * sn - r5
-    for r in range(6):
-        Kv[s, r] = (Minv[r, 0] * e0 + Minv[r, 1] * e1 + Minv[r, 2] * e2 + Minv[r, 3] * e3
-                    + Minv[r, 4] * e4 + Minv[r, 5] * e5)
+    if m_diag:
+        # principal axes (the paper's raft): M^-1 is diagonal
+        Kv[s, 0] = Minv[0, 0] * e0
+        Kv[s, 1] = Minv[1, 1] * e1
+        Kv[s, 2] = Minv[2, 2] * e2
+        Kv[s, 3] = Minv[3, 3] * e3
+        Kv[s, 4] = Minv[4, 4] * e4
+        Kv[s, 5] = Minv[5, 5] * e5
+    else:
+        for r in range(6):
+            Kv[s, r] = (Minv[r, 0] * e0 + Minv[r, 1] * e1 + Minv[r, 2] * e2
+                        + Minv[r, 3] * e3 + Minv[r, 4] * e4 + Minv[r, 5] * e5)
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
@@ -251,17 +260,24 @@ def integrate_point(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, para
     scale = np.ones(12)
     peak = np.zeros(12)
     any_ref = ref[0] + ref[1] + ref[2] > 0.0
+    m_diag = True
+    for r in range(6):
+        for j in range(6):
+            if r != j and Minv[r, j] != 0.0:
+                m_diag = False
 
     t = 0.0
     for r in range(6):
         Kq[0, r] = v[r]
-    _accel(1.0, 0.0, q, v, Minv, L, Bn, kindn, paramsn, dampn, Ar, Ai, Kv, 0)
+    _accel(1.0, 0.0, q, v, Minv, m_diag, L, Bn, kindn, paramsn, dampn, Ar, Ai, Kv, 0)
     nfev = 1
     sample_fev = 0
     h = h_init
     h_fixed = h_init
     w = 0          # index of the window being accumulated
     s = 0          # global sample index from the start of window 0
+    s_per = 0      # = s // n_samp, period of the next sample
+    s_ph = 0       # = s % n_samp, its phase index
     t_stop = t_w0 + P * period
     status = -1
     steps = 0
@@ -331,7 +347,7 @@ def integrate_point(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, para
                 cs = math.cos(omega * (t + tc * h))
                 sn = math.sin(omega * (t + tc * h))
                 tc_prev = tc
-            _accel(cs, sn, qs, vs, Minv, L, Bn, kindn, paramsn, dampn, Ar, Ai, Kv, st)
+            _accel(cs, sn, qs, vs, Minv, m_diag, L, Bn, kindn, paramsn, dampn, Ar, Ai, Kv, st)
         nfev += n_st
         if method == METHOD_DP5:
             # qs, vs now hold the 5th-order solution (stage 7 = FSAL point)
@@ -366,7 +382,7 @@ def integrate_point(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, para
         t_new = t_stop if last else t + h
         # -------------------------------------------------- uniform-phase samples
         while True:
-            ts = t_w0 + (s // n_samp) * period + (s % n_samp) * dt_s
+            ts = t_w0 + s_per * period + s_ph * dt_s
             if ts >= t_new:
                 break
             theta = (ts - t) / h
@@ -392,12 +408,15 @@ def integrate_point(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, para
                 wbuf[sw, 6 + r] = vd[r]
                 st_sum[r] += qd[r] * qd[r]
                 st_sum[6 + r] += vd[r] * vd[r]
-            if s % n_samp == 0:
-                m = s // n_samp
+            if s_ph == 0:
                 for r in range(6):
-                    strobe[m, r] = qd[r]
-                    strobe[m, 6 + r] = vd[r]
+                    strobe[s_per, r] = qd[r]
+                    strobe[s_per, 6 + r] = vd[r]
             s += 1
+            s_ph += 1
+            if s_ph == n_samp:
+                s_ph = 0
+                s_per += 1
         # ---------------------------------------------------------- accept state
         # running amplitude of each component (memory of about two periods): the
         # relative error is measured against the oscillation amplitude, not against the
@@ -519,16 +538,26 @@ def run_points(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, params, d
                n_transient, P, n_samp, n_win_min, n_win_max,
                rtol, atol, decay_rate, relax_max, h_init, h_max, max_steps,
                bound_q, bound_v, ref, tol_db, periodic_tol,
-               counts, win_rms, samples, iso_rms, strobe, state_rms, y_end, info):
-    """Independent frequency points in parallel (``numba.prange``); leading axis = point."""
-    for i in numba.prange(omega.shape[0]):
-        integrate_point(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, params,
-                        damp, Ar[i], Ai[i], omega[i], y0[i],
-                        n_transient[i], P[i], n_samp[i], n_win_min, n_win_max,
-                        rtol, atol[i], decay_rate, relax_max, h_init[i], h_max[i], max_steps,
-                        bound_q[i], bound_v[i], ref[i], tol_db, periodic_tol,
-                        counts[i], win_rms[i], samples[i], iso_rms[i], strobe[i],
-                        state_rms[i], y_end[i], info[i])
+               counts, win_rms, samples, iso_rms, strobe, state_rms, y_end, info, n_lanes):
+    """Independent frequency points in parallel; leading axis = point.
+
+    One ``prange`` iteration per thread (``n_lanes`` = the number of threads), lane k
+    taking points k, k + n_lanes, ...:
+    numba's prange splits its range statically into contiguous blocks (the chunk-size
+    setting has no effect with the OpenMP layer), and the cost of a point grows with
+    Omega, so contiguous blocks left one thread idle for a third of a sweep. Dealing
+    neighbouring points to different lanes balances them.
+    """
+    n = omega.shape[0]
+    for lane in numba.prange(n_lanes):
+        for i in range(lane, n, n_lanes):
+            integrate_point(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, params,
+                            damp, Ar[i], Ai[i], omega[i], y0[i],
+                            n_transient[i], P[i], n_samp[i], n_win_min, n_win_max,
+                            rtol, atol[i], decay_rate, relax_max, h_init[i], h_max[i],
+                            max_steps, bound_q[i], bound_v[i], ref[i], tol_db, periodic_tol,
+                            counts[i], win_rms[i], samples[i], iso_rms[i], strobe[i],
+                            state_rms[i], y_end[i], info[i])
 
 
 @numba.njit(cache=True, nogil=True)

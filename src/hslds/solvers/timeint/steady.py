@@ -541,15 +541,15 @@ def steady_state(system: System, excitation: Excitation, omega, *, protocol: str
         order = np.arange(F)
     sweep = protocol.startswith("sweep")
     if chunk_size is None:
-        # about 20 progress updates; without a progress callback, chunks of at least 8
+        # about 20 progress updates; without a progress callback, chunks of at least 32
         # points per thread, so the threads of a parallel chunk stay balanced (a chunk
-        # waits for its slowest point; 5 points on 2 threads idled one thread ~1/6 of
-        # the time) while Ctrl-C still acts within a fraction of the run
+        # waits for its slowest point) while Ctrl-C still acts within a fraction of the
+        # run (a chunk of the paper's raft takes ~30 ms)
         chunk_size = max(4, int(math.ceil(F / 20)))
         if progress is None and not sweep and method >= 0:
             import numba
 
-            chunk_size = max(chunk_size, 8 * numba.get_num_threads())
+            chunk_size = max(chunk_size, 32 * numba.get_num_threads())
     chunk_size = int(chunk_size)
 
     done = 0
@@ -584,8 +584,6 @@ def _run_compiled_chunk(idx, method, Minv, lowered, B, T, kind, params, damp, rt
                         decay_rate,
                         relax_max, h_init, h_max, max_steps, sweep, y_carry, *, system, w, Ar,
                         Ai, y0, n_tr, P, n_samp, settings, ref, bound_q, bound_v, rate, out):
-    import numba
-
     sub = {k: np.ascontiguousarray(v[idx]) for k, v in out.items()}
     lo = lowered
     args = (method, Minv, lo.L, lo.B, lo.kind, lo.params, lo.damp, B, T, kind, params,
@@ -600,7 +598,9 @@ def _run_compiled_chunk(idx, method, Minv, lowered, B, T, kind, params, damp, rt
     if sweep:
         _core.run_sweep(*args, y_carry, *rest, *outs)
     else:
-        with numba.parallel_chunksize(1):
-            _core.run_points(*args, np.ascontiguousarray(y0[idx]), *rest, *outs)
+        import numba
+
+        n_lanes = max(1, min(numba.get_num_threads(), idx.size))
+        _core.run_points(*args, np.ascontiguousarray(y0[idx]), *rest, *outs, n_lanes)
     for k, v in sub.items():
         out[k][idx] = v
