@@ -142,16 +142,27 @@ def main():
     for l_hat in L_HATS:
         system = standard_system(l_hat=l_hat, H_z=1.0)
         ref_db, ref_per, ref_t, cached = reference(l_hat)
-        best = math.inf
-        for _ in range(10):  # best of 10: the machine is shared
-            t0 = time.perf_counter()
-            res = hslds.transmissibility(system, exc, OMEGA)
-            best = min(best, time.perf_counter() - t0)
+        res = hslds.transmissibility(system, exc, OMEGA)  # the protocol both follow
         t_end = res.run.t_end
         t_win = res.window_time
-        t0 = time.perf_counter()
-        user_db = user_scipy_sweep(l_hat, OMEGA, t_end, t_win, res.run.samples_per_period)
-        t_user = time.perf_counter() - t0
+        n_samp = res.run.samples_per_period
+        # the machine is shared and its speed drifts: the SciPy sweep runs in five parts,
+        # each followed by three hslds sweeps, so both are timed over the same minutes;
+        # hslds's time is the median of those 15 runs
+        user_db = np.empty((OMEGA.size, 3))
+        t_user = 0.0
+        h_times = []
+        for part in np.array_split(np.arange(OMEGA.size), 5):
+            t0 = time.perf_counter()
+            user_db[part] = user_scipy_sweep(l_hat, OMEGA[part], t_end[part], t_win[part],
+                                             n_samp[part])
+            t_user += time.perf_counter() - t0
+            for _ in range(3):
+                t0 = time.perf_counter()
+                res = hslds.transmissibility(system, exc, OMEGA)
+                h_times.append(time.perf_counter() - t0)
+        best = float(np.median(h_times))
+        spread_t = (min(h_times), max(h_times))
         ok = ref_per & res.periodic
         err_h = np.nanmax(np.abs(res.db[ok] - ref_db[ok]))
         err_u = np.nanmax(np.abs(user_db[ok] - ref_db[ok]))
@@ -159,13 +170,15 @@ def main():
         spread = np.nanmax(res.spread_db[~res.periodic]) if np.any(~res.periodic) else 0.0
         tot_user += t_user
         tot_hslds += best
-        rows.append((l_hat, t_user, best, err_u, err_h, np_pts, spread, res, ref_t, cached))
+        rows.append((l_hat, t_user, best, err_u, err_h, np_pts, spread, res, ref_t, cached,
+                     spread_t))
     print(f"\n100-point eccentric sweep Omega 0.05-3, H_z = 1, from rest "
-          f"(same time span for both: {rows[0][7].transient_time.min():.0f}-"
-          f"{rows[0][7].run.t_end.max():.0f} time units per point)")
+          f"(same time span for both: {rows[0][7].run.t_end.min():.0f}-"
+          f"{rows[0][7].run.t_end.max():.0f} time units per point; hslds: median of 15 "
+          f"runs interleaved with the SciPy sweep)")
     print(f"{'l_hat':>6} {'SciPy RK45 [s]':>15} {'hslds [s]':>10} {'ratio':>7} "
           f"{'SciPy max err [dB]':>19} {'hslds max err [dB]':>19}  non-periodic points")
-    for l_hat, tu, th, eu, eh, npp, sp, res, _, _ in rows:
+    for l_hat, tu, th, eu, eh, npp, sp, res, _, _, (t_lo, t_hi) in rows:
         nonper = (f"{npp.size} (Omega {npp.min():.3f}-{npp.max():.3f}, spread <= {sp:.2f} dB)"
                   if npp.size else "none")
         print(f"{l_hat:>6g} {tu:>15.2f} {th:>10.3f} {tu / th:>6.0f}x {eu:>19.4f} {eh:>19.4f}  "
@@ -173,10 +186,11 @@ def main():
         c = res.counters
         print(f"{'':>6} hslds: {c['steps']} steps, {c['rejected_steps']} rejected, "
               f"{c['rhs_evaluations']} RHS + {c['sample_evaluations']} sample evaluations "
-              f"({res.solver.name} rtol {res.solver.rtol:g})")
+              f"({res.solver.name} rtol {res.solver.rtol:g}); hslds runs {t_lo:.3f}-"
+              f"{t_hi:.3f} s")
     print(f"both sweeps: SciPy {tot_user:.2f} s, hslds {tot_hslds:.3f} s, "
           f"ratio {tot_user / tot_hslds:.0f}x")
-    for l_hat, *_, ref_t, cached in rows:
+    for l_hat, *_, ref_t, cached, _ in rows:
         print(f"reference l_hat={l_hat:g}: DOP853 rtol 1e-10, {REFERENCE_SETTINGS}, "
               + ("cached in bench_out/" if cached else f"computed now in {ref_t:.0f} s"))
 

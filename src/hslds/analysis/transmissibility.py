@@ -77,7 +77,9 @@ class TransmissibilityResult:
     omega : ndarray (F,)
         Excitation frequencies [rad/time unit], in the order given.
     db : ndarray (F, 3)
-        ``T_x, T_y, T_z`` [dB] from the RMS over the final window (whole periods).
+        ``T_x, T_y, T_z`` [dB] from the RMS over the final window (whole periods); at
+        points whose response is not periodic, over all windows after the first (the
+        long-run RMS; :attr:`spread_db` gives the window-to-window spread).
         NaN where the excitation has no force component in that direction (no reference
         RMS), and at points whose integration failed (``status`` "diverged", "step
         limit", "step size too small" or "not run"); :attr:`message` lists both.
@@ -427,7 +429,7 @@ def _message(res_db, run, ref, omega, converged, periodic, spread):
     if nonper.size:
         parts.append(
             f"{nonper.size} not periodic (Omega {_fmt_list(omega[nonper])}): T is the "
-            f"final-window RMS, spread between windows up to "
+            f"RMS over the windows after the first, spread between windows up to "
             f"{np.nanmax(spread[nonper]):.2g} dB")
     drift = np.flatnonzero(st == _core.NOT_CONVERGED)
     if drift.size:
@@ -462,6 +464,10 @@ def _build(run: SteadyStateRun) -> TransmissibilityResult:
     idx = np.arange(F)
     last = np.clip(run.n_windows - 1, 0, None)
     rms = run.window_rms[idx, last]
+    # not periodic: the long-run RMS over the windows after the first (equal lengths)
+    nonper = (run.status == _core.NOT_PERIODIC) & (run.n_windows >= 2)
+    for i in np.flatnonzero(nonper):
+        rms[i] = np.sqrt(np.mean(run.window_rms[i, 1:run.n_windows[i]] ** 2, axis=0))
     failed = np.isin(run.status, _FAILED) | (run.n_windows < 1)
     with np.errstate(divide="ignore", invalid="ignore"):
         db = np.where(ref > 0, 20 * np.log10(rms / np.where(ref > 0, ref, 1.0)), np.nan)
@@ -543,7 +549,8 @@ def transmissibility(system: System, excitation: Excitation, omega, protocol: st
     -----
     ``T_v = 20 log10(RMS(F_tv) / RMS(F_v))``, ``RMS(F_v) = |F_v(Omega)| / sqrt(2)``, with
     ``F_t`` the sum of the isolator forces on the foundation (paper Eq. 12-13) and the
-    RMS over the final window of whole periods. ``T_v`` is NaN where the excitation has no
+    RMS over the final window of whole periods (over the windows after the first where
+    the response is not periodic). ``T_v`` is NaN where the excitation has no
     force component along v (no reference); a pure moment excitation therefore has no
     finite T, though ``isolator_rms`` and ``harmonics`` are still computed.
 

@@ -215,7 +215,9 @@ def _isolator_rms(wbuf, n, B, T, kind, params, damp, iso_rms):
             iso_rms[i, d] = math.sqrt(acc[i, d] / n)
 
 
-@numba.njit(cache=True, error_model="numpy")
+# fastmath "contract" only: fused multiply-adds (~10 % faster, each rounded once); no
+# reassociation and no assumptions about NaN or inf, which the divergence test relies on
+@numba.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def integrate_point(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, params, damp,
                     Ar, Ai, omega, y0,
                     n_transient, P, n_samp, n_win_min, n_win_max,
@@ -290,6 +292,8 @@ def integrate_point(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, para
     err = 0.0
     log_err_old = LOG_1E_4
     h_min = 1e-12 * period
+    # before t_relax the transient's tolerance relaxation sits at its cap relax_max
+    t_relax = t_w0 - math.log(relax_max) / decay_rate if decay_rate > 0.0 else t_w0
 
     while True:
         if steps + rejected >= max_steps:
@@ -353,9 +357,10 @@ def integrate_point(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, para
             # qs, vs now hold the 5th-order solution (stage 7 = FSAL point)
             fac = 1.0
             if decay_rate > 0.0 and t + h < t_w0:
-                fac = math.exp(decay_rate * (t_w0 - t - h))
-                if fac > relax_max:
+                if t + h < t_relax:
                     fac = relax_max
+                else:
+                    fac = math.exp(decay_rate * (t_w0 - t - h))
             acc = 0.0
             for r in range(6):
                 eq = 0.0
@@ -381,7 +386,8 @@ def integrate_point(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, para
         steps += 1
         t_new = t_stop if last else t + h
         # -------------------------------------------------- uniform-phase samples
-        while True:
+        s_end = (w + 1) * nsw  # samples of window w: s in [w nsw, (w + 1) nsw)
+        while s < s_end:
             ts = t_w0 + s_per * period + s_ph * dt_s
             if ts >= t_new:
                 break

@@ -541,15 +541,16 @@ def steady_state(system: System, excitation: Excitation, omega, *, protocol: str
         order = np.arange(F)
     sweep = protocol.startswith("sweep")
     if chunk_size is None:
-        # about 20 progress updates; without a progress callback, chunks of at least 32
+        # about 20 progress updates; without a progress callback, chunks of at least 64
         # points per thread, so the threads of a parallel chunk stay balanced (a chunk
         # waits for its slowest point) while Ctrl-C still acts within a fraction of the
-        # run (a chunk of the paper's raft takes ~30 ms)
+        # run (64 points of the paper's raft take ~50 ms); chunks of equal size
         chunk_size = max(4, int(math.ceil(F / 20)))
         if progress is None and not sweep and method >= 0:
             import numba
 
-            chunk_size = max(chunk_size, 32 * numba.get_num_threads())
+            chunk_size = max(chunk_size, 64 * numba.get_num_threads())
+        chunk_size = int(math.ceil(F / math.ceil(F / chunk_size)))
     chunk_size = int(chunk_size)
 
     done = 0
