@@ -290,3 +290,14 @@ def test_progress_is_reported_per_chunk_and_interrupt_keeps_finished_points():
     assert part.status_names[:3] == ["converged"] * 3
     assert part.status_names[3:] == ["not run"] * 5
     assert np.all(np.isfinite(part.window_rms[:3, 0]))
+
+
+def test_small_angle_cos_sin_of_the_stage_times_matches_libm():
+    # the inner DP5/RK4 stage times rotate (cos, sin)(Omega t) by Omega c h <= pi/2
+    from hslds.solvers.timeint._core import _cos_sin_small
+
+    for x in np.linspace(0.0, np.pi / 2, 257):
+        c, s = _cos_sin_small(x)
+        assert abs(c - math.cos(x)) <= 1e-15 and abs(s - math.sin(x)) <= 1e-15
+    c, s = _cos_sin_small(2.5)  # outside the series' range: libm
+    assert (c, s) == (math.cos(2.5), math.sin(2.5))

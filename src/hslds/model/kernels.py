@@ -54,23 +54,27 @@ def generalized_sums(q, qd, B, kind, params, damp):
             c = damp[i, a]
             if params[i, a, 0] == 0.0 and c == 0.0:
                 continue  # the zero law, undamped (free axes, the integrator's padding)
-            u = 0.0
-            for j in range(6):
-                u += B[i, a, j] * q[j]
+            b0 = B[i, a, 0]
+            b1 = B[i, a, 1]
+            b2 = B[i, a, 2]
+            b3 = B[i, a, 3]
+            b4 = B[i, a, 4]
+            b5 = B[i, a, 5]
+            # written out: six independent products summed pairwise (a loop chains them)
+            u = (b0 * q[0] + b1 * q[1]) + (b2 * q[2] + b3 * q[3]) + (b4 * q[4] + b5 * q[5])
             f, _ = polynomial_force(params, i, a, u)
             if c != 0.0:
                 # undamped axes (e.g. the integrator's split RHS, where all damping is
                 # in its linear part) skip the deflection rate
-                du = 0.0
-                for j in range(6):
-                    du += B[i, a, j] * qd[j]
+                du = ((b0 * qd[0] + b1 * qd[1]) + (b2 * qd[2] + b3 * qd[3])
+                      + (b4 * qd[4] + b5 * qd[5]))
                 f += c * du
-            g0 += B[i, a, 0] * f
-            g1 += B[i, a, 1] * f
-            g2 += B[i, a, 2] * f
-            g3 += B[i, a, 3] * f
-            g4 += B[i, a, 4] * f
-            g5 += B[i, a, 5] * f
+            g0 += b0 * f
+            g1 += b1 * f
+            g2 += b2 * f
+            g3 += b3 * f
+            g4 += b4 * f
+            g5 += b5 * f
     if other:
         for i in range(n):
             for a in range(3):
@@ -118,17 +122,25 @@ def generalized_and_transmitted_force(q, qd, B, T, kind, params, damp, gen, tran
     trans[2] = gen[2]
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def local_isolator_forces(q, qd, B, kind, params, damp, u_out, f_out, k_out):
-    """Local deflections, forces and tangent stiffnesses of every isolator, (N, 3) each."""
+    """Local deflections, forces and tangent stiffnesses of every isolator, (N, 3) each.
+
+    Inlined, like :func:`generalized_sums`: the integrator evaluates it at every sample
+    of a point's final window.
+    """
     n = B.shape[0]
     for i in range(n):
         for a in range(3):
-            u = 0.0
-            du = 0.0
-            for j in range(6):
-                u += B[i, a, j] * q[j]
-                du += B[i, a, j] * qd[j]
+            b0 = B[i, a, 0]
+            b1 = B[i, a, 1]
+            b2 = B[i, a, 2]
+            b3 = B[i, a, 3]
+            b4 = B[i, a, 4]
+            b5 = B[i, a, 5]
+            u = (b0 * q[0] + b1 * q[1]) + (b2 * q[2] + b3 * q[3]) + (b4 * q[4] + b5 * q[5])
+            du = ((b0 * qd[0] + b1 * qd[1]) + (b2 * qd[2] + b3 * qd[3])
+                  + (b4 * qd[4] + b5 * qd[5]))
             f, k = axis_force(kind[i, a], params, i, a, u)
             u_out[i, a] = u
             f_out[i, a] = f + damp[i, a] * du

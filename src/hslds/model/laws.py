@@ -56,10 +56,19 @@ def polynomial_force(params, i, a, u):
     # f = sum_k p[k] u^k (k = 1..deg), Horner form; tangent alongside. p[0] holds the
     # highest non-zero power deg (0: the zero law), so a linear or cubic law costs only
     # its own terms (this halves the kernel's cost for the paper's raft).
+    deg = params[i, a, 0]
+    # the cubic (the paper's law and its HSLDS relatives) and the linear spring written
+    # out: a loop with a data-dependent trip count costs the kernel ~40 % more
+    if deg == 3.0:
+        p1 = params[i, a, 1]
+        p2 = params[i, a, 2]
+        p3 = params[i, a, 3]
+        return ((p3 * u + p2) * u + p1) * u, (3.0 * p3 * u + 2.0 * p2) * u + p1
+    if deg == 1.0:
+        return params[i, a, 1] * u, params[i, a, 1]
     f = 0.0
     df = 0.0
-    deg = int(params[i, a, 0])
-    for k in range(deg, 0, -1):
+    for k in range(int(deg), 0, -1):
         df = df * u + f
         f = f * u + params[i, a, k]
     return f * u, f + u * df

@@ -126,6 +126,26 @@ def _accel(c, sn, q, v, Minv, m_diag, L, B, kind, params, damp, Ar, Ai, Kv, s):
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
+def _cos_sin_small(x):
+    """``cos x, sin x`` for ``0 <= x <= pi/2``: Taylor series to x^20 / x^19.
+
+    Truncation error below (pi/2)^21/21! = 3e-16; larger arguments (not produced by the
+    step loop) fall back to libm.
+    """
+    if x > 1.5707963267948966:
+        return math.cos(x), math.sin(x)
+    z = x * x
+    c = 1.0 + z * (-1 / 2 + z * (1 / 24 + z * (-1 / 720 + z * (1 / 40320 + z * (
+        -1 / 3628800 + z * (1 / 479001600 + z * (-1 / 87178291200 + z * (
+            1 / 20922789888000 + z * (-1 / 6402373705728000 + z * (
+                1 / 2432902008176640000))))))))))
+    s = x * (1.0 + z * (-1 / 6 + z * (1 / 120 + z * (-1 / 5040 + z * (1 / 362880 + z * (
+        -1 / 39916800 + z * (1 / 6227020800 + z * (-1 / 1307674368000 + z * (
+            1 / 355687428096000 + z * (-1 / 121645100408832000))))))))))
+    return c, s
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _sample(theta, h, method, q, v, Kq, Kv, qd, vd):
     """Dense output: state at ``t + theta h`` of the step just taken."""
     if method == METHOD_DP5:
@@ -269,6 +289,8 @@ def integrate_point(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, para
                 m_diag = False
 
     t = 0.0
+    c_t = 1.0  # cos(Omega t), sin(Omega t)
+    s_t = 0.0
     for r in range(6):
         Kq[0, r] = v[r]
     _accel(1.0, 0.0, q, v, Minv, m_diag, L, Bn, kindn, paramsn, dampn, Ar, Ai, Kv, 0)
@@ -315,7 +337,9 @@ def integrate_point(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, para
         # DP5: stages 1-6 (stage 6 = 5th-order solution, FSAL point). Classical RK4,
         # Kq/Kv rows: 0 = f(t, y), 1-3 stages, 4 = f(t+h, y_new), 5 = y_new.
         # The excitation's cos/sin are evaluated once per distinct stage time (DP5
-        # stages 5 and 6, RK4 stages 2, 3 and 3, 4 share theirs).
+        # stages 5 and 6, RK4 stages 2, 3 and 3, 4 share theirs): at t + h with libm, at
+        # the inner stage times by rotating (cos, sin)(Omega t) through the small angle
+        # Omega c h <= pi/2 (h <= period / 4), with a short series.
         n_st = 6 if method == METHOD_DP5 else 4
         tc_prev = -1.0
         cs = 1.0
@@ -348,8 +372,13 @@ def integrate_point(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, para
             for r in range(6):
                 Kq[st, r] = vs[r]
             if tc != tc_prev:
-                cs = math.cos(omega * (t + tc * h))
-                sn = math.sin(omega * (t + tc * h))
+                if tc == 1.0:
+                    cs = math.cos(omega * (t + h))
+                    sn = math.sin(omega * (t + h))
+                else:
+                    cx, sx = _cos_sin_small(omega * tc * h)
+                    cs = c_t * cx - s_t * sx
+                    sn = s_t * cx + c_t * sx
                 tc_prev = tc
             _accel(cs, sn, qs, vs, Minv, m_diag, L, Bn, kindn, paramsn, dampn, Ar, Ai, Kv, st)
         nfev += n_st
@@ -442,6 +471,8 @@ def integrate_point(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, para
                 Kq[0, r] = Kq[4, r]
                 Kv[0, r] = Kv[4, r]
         t = t_new
+        c_t = cs  # the last stage is at t + h: (cos, sin)(Omega t) of the next step
+        s_t = sn
         bad = False
         for r in range(6):
             if not (abs(q[r]) <= bound_q and abs(v[r]) <= bound_v):

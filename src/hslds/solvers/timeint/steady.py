@@ -585,7 +585,16 @@ def _run_compiled_chunk(idx, method, Minv, lowered, B, T, kind, params, damp, rt
                         decay_rate,
                         relax_max, h_init, h_max, max_steps, sweep, y_carry, *, system, w, Ar,
                         Ai, y0, n_tr, P, n_samp, settings, ref, bound_q, bound_v, rate, out):
-    sub = {k: np.ascontiguousarray(v[idx]) for k, v in out.items()}
+    n = idx.size
+    if n and np.all(np.diff(idx) == 1):
+        # points in storage order (rest, linear, sweep-up on a sorted grid): the
+        # compiled code writes straight into views of the outputs, no copies
+        idx = slice(int(idx[0]), int(idx[0]) + n)
+        sub = {k: v[idx] for k, v in out.items()}
+        copy_back = False
+    else:
+        sub = {k: np.ascontiguousarray(v[idx]) for k, v in out.items()}
+        copy_back = True
     lo = lowered
     args = (method, Minv, lo.L, lo.B, lo.kind, lo.params, lo.damp, B, T, kind, params,
             damp, Ar[idx], Ai[idx], w[idx])
@@ -601,7 +610,8 @@ def _run_compiled_chunk(idx, method, Minv, lowered, B, T, kind, params, damp, rt
     else:
         import numba
 
-        n_lanes = max(1, min(numba.get_num_threads(), idx.size))
+        n_lanes = max(1, min(numba.get_num_threads(), n))
         _core.run_points(*args, np.ascontiguousarray(y0[idx]), *rest, *outs, n_lanes)
-    for k, v in sub.items():
-        out[k][idx] = v
+    if copy_back:
+        for k, v in sub.items():
+            out[k][idx] = v
