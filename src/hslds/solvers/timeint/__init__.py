@@ -7,9 +7,9 @@ Solvers (swappable objects, see :class:`TimeIntegrator` for the contract):
 ``ScipyReference(method, rtol, atol)``  ``scipy.integrate.solve_ivp`` on the same physics
 
 The compiled engine (:mod:`._core`) runs the integration loop, the right-hand side (the
-model kernel :func:`hslds.model.kernels.generalized_and_transmitted_force` and the inverse
-mass matrix), the excitation and the RMS / stroboscopic bookkeeping in one numba function
-per frequency point, in parallel over points (``numba.prange``).
+model kernel :func:`hslds.model.kernels.generalized_sums`, inlined, and the inverse mass
+matrix), the excitation and the RMS / stroboscopic bookkeeping in one numba function per
+frequency point, in parallel over points (one ``numba.prange`` lane per thread).
 
 :func:`steady_state` is the entry point; :func:`hslds.transmissibility` builds on it.
 """

@@ -3,8 +3,8 @@
 Everything that runs per time step lives here: the explicit Runge-Kutta steps (adaptive
 Dormand-Prince 5(4) with its dense output, fixed-step classical RK4 with cubic Hermite
 dense output), the right-hand side (the model's compiled kernel
-:func:`hslds.model.kernels.generalized_and_transmitted_force` and the inverse mass
-matrix), the harmonic excitation, the uniform-phase sampling of the transmitted and
+:func:`hslds.model.kernels.generalized_sums` and the inverse mass matrix), the harmonic
+excitation, the uniform-phase sampling of the transmitted and
 per-isolator forces, the RMS accumulation over whole periods, the stroboscopic map, the
 window-to-window convergence test and the period detection.
 
