@@ -96,7 +96,7 @@ def _restoring(q, v, L, B, kind, params, damp):
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _accel(c, sn, q, v, Minv, m_diag, L, B, kind, params, damp, Ar, Ai, Kv, s):
+def _accel(c, sn, q, v, Minv, L, B, kind, params, damp, Ar, Ai, Kv, s):
     """``Kv[s] = M^-1 (F(t) - R(q, v))``, ``F(t) = Re(A e^{i Omega t}) = Ar c - Ai sn``.
 
     ``c, sn = cos(Omega t), sin(Omega t)`` come from the caller, which evaluates them
@@ -111,18 +111,11 @@ def _accel(c, sn, q, v, Minv, m_diag, L, B, kind, params, damp, Ar, Ai, Kv, s):
     e3 = Ar[3] * c - Ai[3] * sn - r3
     e4 = Ar[4] * c - Ai[4] * sn - r4
     e5 = Ar[5] * c - Ai[5] * sn - r5
-    if m_diag:
-        # principal axes (the paper's raft): M^-1 is diagonal
-        Kv[s, 0] = Minv[0, 0] * e0
-        Kv[s, 1] = Minv[1, 1] * e1
-        Kv[s, 2] = Minv[2, 2] * e2
-        Kv[s, 3] = Minv[3, 3] * e3
-        Kv[s, 4] = Minv[4, 4] * e4
-        Kv[s, 5] = Minv[5, 5] * e5
-    else:
-        for r in range(6):
-            Kv[s, r] = (Minv[r, 0] * e0 + Minv[r, 1] * e1 + Minv[r, 2] * e2
-                        + Minv[r, 3] * e3 + Minv[r, 4] * e4 + Minv[r, 5] * e5)
+    # no branch here: a branch in an inlined function that uses an array argument keeps
+    # numba's reference counting of that array (two atomic operations per evaluation)
+    for r in range(6):
+        Kv[s, r] = (Minv[r, 0] * e0 + Minv[r, 1] * e1 + Minv[r, 2] * e2
+                    + Minv[r, 3] * e3 + Minv[r, 4] * e4 + Minv[r, 5] * e5)
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
@@ -282,18 +275,13 @@ def integrate_point(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, para
     scale = np.ones(12)
     peak = np.zeros(12)
     any_ref = ref[0] + ref[1] + ref[2] > 0.0
-    m_diag = True
-    for r in range(6):
-        for j in range(6):
-            if r != j and Minv[r, j] != 0.0:
-                m_diag = False
 
     t = 0.0
     c_t = 1.0  # cos(Omega t), sin(Omega t)
     s_t = 0.0
     for r in range(6):
         Kq[0, r] = v[r]
-    _accel(1.0, 0.0, q, v, Minv, m_diag, L, Bn, kindn, paramsn, dampn, Ar, Ai, Kv, 0)
+    _accel(1.0, 0.0, q, v, Minv, L, Bn, kindn, paramsn, dampn, Ar, Ai, Kv, 0)
     nfev = 1
     sample_fev = 0
     h = h_init
@@ -380,7 +368,7 @@ def integrate_point(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, para
                     cs = c_t * cx - s_t * sx
                     sn = s_t * cx + c_t * sx
                 tc_prev = tc
-            _accel(cs, sn, qs, vs, Minv, m_diag, L, Bn, kindn, paramsn, dampn, Ar, Ai, Kv, st)
+            _accel(cs, sn, qs, vs, Minv, L, Bn, kindn, paramsn, dampn, Ar, Ai, Kv, st)
         nfev += n_st
         if method == METHOD_DP5:
             # qs, vs now hold the 5th-order solution (stage 7 = FSAL point)
