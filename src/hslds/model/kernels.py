@@ -122,12 +122,12 @@ def generalized_and_transmitted_force(q, qd, B, T, kind, params, damp, gen, tran
     trans[2] = gen[2]
 
 
-@numba.njit(cache=True, inline="always", error_model="numpy")
+@numba.njit(cache=True, error_model="numpy")
 def local_isolator_forces(q, qd, B, kind, params, damp, u_out, f_out, k_out):
     """Local deflections, forces and tangent stiffnesses of every isolator, (N, 3) each.
 
-    Inlined, like :func:`generalized_sums`: the integrator evaluates it at every sample
-    of a point's final window.
+    Not inlined: the integrator calls it once per sample of a point's final window only,
+    and each inlined copy of the law dispatcher costs seconds of compilation.
     """
     n = B.shape[0]
     for i in range(n):
