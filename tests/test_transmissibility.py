@@ -261,3 +261,18 @@ def test_docs_example_runs():
     ns = {}
     for b in blocks:
         exec(compile(b, "docs/dynamics.md", "exec"), ns)
+
+
+def test_aliasing_check_flags_too_few_samples_and_not_the_default():
+    # QZS at H_z = 1 near the 1/5 superharmonic resonance: the transmitted force has a
+    # strong 5 Omega line (PHYSICS.md §3). 4 samples per period alias it; the default
+    # sampling (>= 16 per period and 4x the highest natural frequency) resolves it.
+    system, exc, w = standard_system(0.667, H_z=1.0), eccentric_excitation(), np.array([0.2])
+    coarse = transmissibility(system, exc, w, samples_per_period=4, band_factor=0.0)
+    assert coarse.run.samples_per_period[0] == 4
+    assert coarse.aliasing_db[0] > 0.01
+    assert "even and odd samples" in coarse.message
+    fine = transmissibility(system, exc, w)
+    assert fine.aliasing_db[0] < 1e-3
+    assert "even and odd" not in fine.message
+    assert abs(coarse.db[0, 1] - fine.db[0, 1]) > 0.01  # the aliased T is wrong

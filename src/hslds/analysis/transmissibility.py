@@ -111,7 +111,9 @@ class TransmissibilityResult:
         Sampling check of the final window: T from the even against the odd samples
         (each half a uniform grid at half the rate), largest difference over the
         measured directions [dB]. Small values show the samples resolve the response;
-        :attr:`message` names points where it exceeds ``tol_db``.
+        :attr:`message` names periodic points where it exceeds ``tol_db`` (at
+        non-periodic points the halves also differ because the response has content
+        between the harmonics; T there is known only to :attr:`spread_db`).
     steps, rejected, nfev, sample_evals : ndarray (F,) int
         Solver counters per point (rejected = -1 where the solver does not report it).
     transient_time, window_time : ndarray (F,)
@@ -440,7 +442,10 @@ def _message(res_db, run, ref, omega, converged, periodic, spread):
         if idx.size:
             parts.append(f"{idx.size} {STATUS_NAMES[code]} (Omega {_fmt_list(omega[idx])}): "
                          "T is NaN there")
-    alias = np.where(np.isin(st, _FAILED), np.nan, run.aliasing_db)
+    # at non-periodic points the even and odd samples differ by more than aliasing (the
+    # response has content at frequencies that are not harmonics); T there is only known
+    # to its spread, reported above
+    alias = np.where(np.isin(st, _FAILED + (_core.NOT_PERIODIC,)), np.nan, run.aliasing_db)
     coarse = np.flatnonzero(alias > run.settings.tol_db)
     if coarse.size:
         parts.append(f"{coarse.size} with T from the even and odd samples differing by more "
