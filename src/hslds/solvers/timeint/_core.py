@@ -279,10 +279,8 @@ def integrate_point(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, para
     t = 0.0
     c_t = 1.0  # cos(Omega t), sin(Omega t)
     s_t = 0.0
-    for r in range(6):
-        Kq[0, r] = v[r]
-    _accel(1.0, 0.0, q, v, Minv, L, Bn, kindn, paramsn, dampn, Ar, Ai, Kv, 0)
-    nfev = 1
+    nfev = 0
+    st_first = 0   # the first step also evaluates stage 0, f(t = 0, y0) (then FSAL)
     sample_fev = 0
     h = h_init
     h_fixed = h_init
@@ -332,8 +330,15 @@ def integrate_point(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, para
         tc_prev = -1.0
         cs = 1.0
         sn = 0.0
-        for st in range(1, n_st + 1):
-            if method == METHOD_DP5:
+        for st in range(st_first, n_st + 1):
+            if st == 0:
+                # one right-hand-side call site for everything: each inlined copy of
+                # the model kernel costs seconds of compilation
+                tc = 0.0
+                for r in range(6):
+                    qs[r] = q[r]
+                    vs[r] = v[r]
+            elif method == METHOD_DP5:
                 tc = _DP_C[st]
                 for r in range(6):
                     aq = 0.0
@@ -363,13 +368,17 @@ def integrate_point(method, Minv, L, Bn, kindn, paramsn, dampn, B, T, kind, para
                 if tc == 1.0:
                     cs = math.cos(omega * (t + h))
                     sn = math.sin(omega * (t + h))
+                elif tc == 0.0:
+                    cs = c_t
+                    sn = s_t
                 else:
                     cx, sx = _cos_sin_small(omega * tc * h)
                     cs = c_t * cx - s_t * sx
                     sn = s_t * cx + c_t * sx
                 tc_prev = tc
             _accel(cs, sn, qs, vs, Minv, L, Bn, kindn, paramsn, dampn, Ar, Ai, Kv, st)
-        nfev += n_st
+        nfev += n_st + 1 - st_first
+        st_first = 1
         if method == METHOD_DP5:
             # qs, vs now hold the 5th-order solution (stage 7 = FSAL point)
             fac = 1.0
