@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import time
+import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -339,6 +340,19 @@ def samples_per_period(settings: SteadyStateSettings, omega, omega_max: float) -
     return np.maximum(int(settings.samples_per_period), band).astype(np.int64)
 
 
+_PER_SYSTEM = weakref.WeakKeyDictionary()
+
+
+def _per_system(system, key, compute):
+    """``compute()`` once per System and key: a System does not change after it is built,
+    and repeated calls on one system (excitations, protocols, sweeps) reuse its decay rate,
+    highest natural frequency and lowered arrays (~1.5 ms per call otherwise)."""
+    cache = _PER_SYSTEM.setdefault(system, {})
+    if key not in cache:
+        cache[key] = compute()
+    return cache[key]
+
+
 def _natural_frequency_max(system) -> float:
     K = system.tangent_stiffness(np.zeros(6))
     kk = scipy.linalg.eigh(0.5 * (K + K.T), np.asarray(system.mass_matrix), eigvals_only=True)
@@ -432,7 +446,7 @@ def steady_state(system: System, excitation: Excitation, omega, *, protocol: str
         raise ValueError(f"parameter 'progress' = {progress!r}: must be callable")
 
     # ------------------------------------------------------------- preparation
-    decay = slowest_decay_rate(system)
+    decay = _per_system(system, "decay", lambda: slowest_decay_rate(system))
     rate = decay.rate
     period = 2 * np.pi / w
     delta = settings.residual_fraction
@@ -456,7 +470,7 @@ def steady_state(system: System, excitation: Excitation, omega, *, protocol: str
     v_scale = q_scale * w
     bound_q = settings.divergence_factor * q_scale
     bound_v = settings.divergence_factor * v_scale
-    w_max = _natural_frequency_max(system)
+    w_max = _per_system(system, "omega_max", lambda: _natural_frequency_max(system))
     n_samp = samples_per_period(settings, w, w_max)
 
     B, T, kind, params, damp = system.arrays
@@ -476,7 +490,8 @@ def steady_state(system: System, excitation: Excitation, omega, *, protocol: str
     )
     out["counts"][:, _core.C_STATUS] = _core.NOT_RUN
 
-    lowered = lower_rhs(system, split=getattr(solver, "split_linear", False))
+    split = bool(getattr(solver, "split_linear", False))
+    lowered = _per_system(system, ("lowered", split), lambda: lower_rhs(system, split=split))
     if isinstance(solver, DormandPrince):
         method = _core.METHOD_DP5
         rtol = float(solver.rtol)
