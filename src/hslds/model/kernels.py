@@ -32,6 +32,16 @@ __all__ = [
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
+def axis_deflection(B, i, a, x):
+    """``B[i, a] . x``: deflection (rate) of isolator i along its axis a (Eq. 1 kinematics).
+
+    Written out, six independent products summed pairwise: a loop would chain them.
+    """
+    return ((B[i, a, 0] * x[0] + B[i, a, 1] * x[1]) + (B[i, a, 2] * x[2] + B[i, a, 3] * x[3])
+            + (B[i, a, 4] * x[4] + B[i, a, 5] * x[5]))
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def generalized_sums(q, qd, B, kind, params, damp):
     """``sum_i B_i^T f_i`` as six scalars: the one loop behind the force kernels.
 
@@ -54,39 +64,25 @@ def generalized_sums(q, qd, B, kind, params, damp):
             c = damp[i, a]
             if params[i, a, 0] == 0.0 and c == 0.0:
                 continue  # the zero law, undamped (free axes, the integrator's padding)
-            b0 = B[i, a, 0]
-            b1 = B[i, a, 1]
-            b2 = B[i, a, 2]
-            b3 = B[i, a, 3]
-            b4 = B[i, a, 4]
-            b5 = B[i, a, 5]
-            # written out: six independent products summed pairwise (a loop chains them)
-            u = (b0 * q[0] + b1 * q[1]) + (b2 * q[2] + b3 * q[3]) + (b4 * q[4] + b5 * q[5])
-            f, _ = polynomial_force(params, i, a, u)
+            f, _ = polynomial_force(params, i, a, axis_deflection(B, i, a, q))
             if c != 0.0:
                 # undamped axes (e.g. the integrator's split RHS, where all damping is
                 # in its linear part) skip the deflection rate
-                du = ((b0 * qd[0] + b1 * qd[1]) + (b2 * qd[2] + b3 * qd[3])
-                      + (b4 * qd[4] + b5 * qd[5]))
-                f += c * du
-            g0 += b0 * f
-            g1 += b1 * f
-            g2 += b2 * f
-            g3 += b3 * f
-            g4 += b4 * f
-            g5 += b5 * f
+                f += c * axis_deflection(B, i, a, qd)
+            g0 += B[i, a, 0] * f
+            g1 += B[i, a, 1] * f
+            g2 += B[i, a, 2] * f
+            g3 += B[i, a, 3] * f
+            g4 += B[i, a, 4] * f
+            g5 += B[i, a, 5] * f
     if other:
         for i in range(n):
             for a in range(3):
                 if kind[i, a] == KIND_POLYNOMIAL:
                     continue
-                u = 0.0
-                du = 0.0
-                for j in range(6):
-                    u += B[i, a, j] * q[j]
-                    du += B[i, a, j] * qd[j]
-                f, _ = other_law_force_p(kind[i, a], law_params_at(params, i, a), u)
-                f += damp[i, a] * du
+                f, _ = other_law_force_p(kind[i, a], law_params_at(params, i, a),
+                                         axis_deflection(B, i, a, q))
+                f += damp[i, a] * axis_deflection(B, i, a, qd)
                 g0 += B[i, a, 0] * f
                 g1 += B[i, a, 1] * f
                 g2 += B[i, a, 2] * f
@@ -132,15 +128,8 @@ def local_isolator_forces(q, qd, B, kind, params, damp, u_out, f_out, k_out):
     n = B.shape[0]
     for i in range(n):
         for a in range(3):
-            b0 = B[i, a, 0]
-            b1 = B[i, a, 1]
-            b2 = B[i, a, 2]
-            b3 = B[i, a, 3]
-            b4 = B[i, a, 4]
-            b5 = B[i, a, 5]
-            u = (b0 * q[0] + b1 * q[1]) + (b2 * q[2] + b3 * q[3]) + (b4 * q[4] + b5 * q[5])
-            du = ((b0 * qd[0] + b1 * qd[1]) + (b2 * qd[2] + b3 * qd[3])
-                  + (b4 * qd[4] + b5 * qd[5]))
+            u = axis_deflection(B, i, a, q)
+            du = axis_deflection(B, i, a, qd)
             f, k = axis_force(kind[i, a], params, i, a, u)
             u_out[i, a] = u
             f_out[i, a] = f + damp[i, a] * du
@@ -156,10 +145,7 @@ def tangent_stiffness(q, B, kind, params, K):
     n = B.shape[0]
     for i in range(n):
         for a in range(3):
-            u = 0.0
-            for j in range(6):
-                u += B[i, a, j] * q[j]
-            _, k = axis_force(kind[i, a], params, i, a, u)
+            _, k = axis_force(kind[i, a], params, i, a, axis_deflection(B, i, a, q))
             for r in range(6):
                 br = B[i, a, r] * k
                 for c in range(6):
