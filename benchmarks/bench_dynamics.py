@@ -350,7 +350,7 @@ def _engine_before_bundling():
 def _many_systems(exc):
     """Many designs in one call against a loop over them (parameter studies, issue 13)."""
     import hslds
-    from hslds.analysis.transmissibility import transmissibility_many
+    from hslds.analysis.forced_response import transmissibility_many
     from hslds.paper import standard_system
 
     w = np.linspace(0.05, 3.0, 10)

@@ -57,7 +57,7 @@ def _make(l_hat, H_z):
 
 
 def _raw(exc):
-    from hslds.analysis.transmissibility import transmissibility_many
+    from hslds.analysis.forced_response import transmissibility_many
 
     systems = [_make(lh, hz) for lh in L_HATS for hz in H_ZS]
     res = transmissibility_many(systems, exc, OMEGA, multistability="off")
@@ -155,7 +155,7 @@ def throughput():
 _SCALE_SCRIPT = """
 import json, resource, sys, time
 import numpy as np
-from hslds.analysis.transmissibility import transmissibility_many
+from hslds.analysis.forced_response import transmissibility_many
 from hslds.paper import eccentric_excitation, standard_system
 from hslds.study import FrequencyResponse, Grid, TimeIntegration, parameter_study
 from hslds.study.run import _block_shape
@@ -197,7 +197,7 @@ print(json.dumps({"wall_s": wall, "base_kb": base, "peak_kb": peak, **out}))
 _CALL_MEMORY = """
 import json, tracemalloc
 import numpy as np
-from hslds.analysis.transmissibility import transmissibility_many
+from hslds.analysis.forced_response import transmissibility_many
 from hslds.paper import eccentric_excitation, standard_system
 s = [standard_system(0.8, h) for h in np.linspace(0.5, 2.0, 20)]
 transmissibility_many(s[:1], eccentric_excitation(), [1.0, 2.0], multistability="off")

@@ -627,7 +627,7 @@ def test_transmissibility_of_the_els_equals_the_linear_frequency_response(config
     # ELS (l_hat = 1) under Eq. (14): the time-domain T_z must equal the exact linear
     # transmissibility (issue 4 linear limit) within tol_db = 0.01 dB; the CLI prints
     # 0.01 dB (rounding adds up to 0.005 dB), so 0.015 dB allowed
-    pytest.importorskip("hslds.analysis.transmissibility", reason="dynamics not installed")
+    pytest.importorskip("hslds.analysis.forced_response", reason="dynamics not installed")
     from hslds.paper import standard_system, vertical_excitation
 
     out = tmp_path / "T.csv"
@@ -703,7 +703,7 @@ def test_docs_console_examples_run(fakes, tmp_path, monkeypatch):
 def test_docs_python_example_runs(capsys):
     blocks = _doc_blocks("index.md", "python")
     assert len(blocks) == 1 and len(blocks[0].strip().splitlines()) == 6
-    pytest.importorskip("hslds.analysis.transmissibility", reason="dynamics not installed")
+    pytest.importorskip("hslds.analysis.forced_response", reason="dynamics not installed")
     exec(compile(blocks[0], "docs/index.md", "exec"), {})
     printed = capsys.readouterr().out
     assert "dominant" in printed and "(60, 3)" in printed
@@ -956,7 +956,7 @@ def test_transmissibility_ctrl_c_writes_the_points_computed_marked_partial(confi
                                                                            monkeypatch):
     """Ctrl-C after the first point: the real engine stops between chunks and hands back
     the partial result; the CLI writes it, marked partial, and exits 130 with one line."""
-    import hslds.analysis.transmissibility as T
+    import hslds.analysis.forced_response as T
 
     real = T.steady_state_many
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import hslds
-from hslds.analysis.transmissibility import transmissibility_many
+from hslds.analysis.forced_response import transmissibility_many
 from hslds.model import Isolator, PolynomialLaw, RigidBody, System
 from hslds.paper import eccentric_excitation, standard_system, vertical_excitation
 from hslds.results import Interrupted

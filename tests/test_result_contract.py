@@ -208,3 +208,19 @@ def test_linear_and_nonlinear_plots_overlay_with_the_same_keywords():
     assert len(drawn) >= 2
     for ln in drawn:
         assert np.allclose(ln.get_xdata(), 2.0 * w)
+
+
+def test_analysis_entry_points_are_the_functions_not_modules():
+    # issue 9.3: `hslds.analysis.transmissibility` is the function, not the module
+    import types
+
+    import hslds.analysis as analysis
+
+    for name in ("transmissibility", "transmissibility_many", "harmonic_balance",
+                 "onset_frequency", "inclination_check"):
+        entry = getattr(analysis, name)
+        assert callable(entry) and not isinstance(entry, types.ModuleType), name
+    assert analysis.transmissibility is hslds.transmissibility
+    assert analysis.harmonic_balance is hslds.harmonic_balance
+    with pytest.raises(AttributeError, match="no attribute 'nonsense'"):
+        analysis.nonsense  # noqa: B018

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import hslds
-from hslds.analysis.transmissibility import (
+from hslds.analysis.forced_response import (
     TransmissibilityInterrupted,
     TransmissibilityResult,
     harmonic_name,

@@ -35,8 +35,8 @@ __version__ = "0.1.0"
 _LAZY = {
     "static_equilibrium": ".solvers.statics",
     "inclination_check": ".analysis.inclination",
-    "transmissibility": ".analysis.transmissibility",
-    "transmissibility_many": ".analysis.transmissibility",
+    "transmissibility": ".analysis.forced_response",
+    "transmissibility_many": ".analysis.forced_response",
     "parameter_study": ".study",
     "load_config": ".config",
     "harmonic_balance": ".analysis.frf",

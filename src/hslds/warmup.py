@@ -191,7 +191,7 @@ def warm_up(parts=PARTS, *, progress=None) -> dict:
             static_equilibrium(standard_system(0.9), np.array([0.01, 0.0, 0.02, 0, 0, 0]))
             swing_equilibria(standard_system(0.9), 1.0, [1.0, 2.0], with_modes=False)
         else:
-            from .analysis.transmissibility import transmissibility
+            from .analysis.forced_response import transmissibility
             from .paper.raft import eccentric_excitation, standard_system
 
             raft = standard_system(0.9)

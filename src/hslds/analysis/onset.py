@@ -1,7 +1,7 @@
 """Onset of isolation: the frequency where a transmissibility curve falls through a level.
 
 ``onset_frequency(system, excitation, result)`` locates where ``T`` of ``result`` (a
-:class:`~hslds.analysis.transmissibility.TransmissibilityResult` over a frequency grid,
+:class:`~hslds.analysis.forced_response.TransmissibilityResult` over a frequency grid,
 any system, any excitation, any direction) falls through ``level_db`` (0 dB: the start of
 isolation), and refines it with a *refinement solver*: both ends of every bracket are
 computed with that solver, from the initial states the protocol prescribes, so the answer
@@ -218,7 +218,7 @@ def onset_frequency(system, excitation, result, *, direction="z", level_db=0.0,
     bracket from the state the refinement sweep had at the bracket's entry. Paper Fig. 6
     and the text after Eq. (15); PHYSICS.md §3 (the QZS onset is a jump frequency).
     """
-    from .transmissibility import transmissibility
+    from .forced_response import transmissibility
 
     t0 = time.perf_counter()
     if direction not in _DIRS:

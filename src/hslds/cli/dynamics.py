@@ -154,7 +154,7 @@ def transmissibility(config, protocol, tol_db, samples_per_period, band_factor, 
 
     import hslds
 
-    from ..analysis.transmissibility import TransmissibilityInterrupted
+    from ..analysis.forced_response import TransmissibilityInterrupted
     from ..results import Interrupted as LibraryInterrupted
     from ..results import summarise_statuses
     from ..solvers.timeint import SteadyStateSettings

@@ -283,7 +283,7 @@ class BandTransmissibility(DesignFunction):
             return np.asarray(linear_transmissibility(system, exc, self.omega).db)
         if self.method == "hb":  # pragma: no cover - enabled when harmonic balance lands
             return _hb_worst_case(system, exc, self.omega)
-        from ..analysis.transmissibility import transmissibility
+        from ..analysis.forced_response import transmissibility
 
         worst = np.full((self.omega.size, 3), -np.inf)
         for protocol in self.protocols:
@@ -443,7 +443,7 @@ class IsolationOnset(DesignFunction):
                 return float(self.grid[i + 1])
             # exact linear T: the root to round-off (brentq on the closed-form solve)
             return float(brentq(T, self.grid[i], self.grid[i + 1], xtol=1e-15, rtol=1e-15))
-        from ..analysis.transmissibility import transmissibility
+        from ..analysis.forced_response import transmissibility
 
         try:
             from ..analysis.onset import onset_frequency as refine

@@ -371,7 +371,7 @@ def _compile_before_fork(order):
     """
     import numpy as np
 
-    from ..analysis.transmissibility import transmissibility
+    from ..analysis.forced_response import transmissibility
     from ..solvers.statics import static_equilibrium
     from .raft import eccentric_excitation, standard_system
 

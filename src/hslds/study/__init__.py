@@ -122,7 +122,7 @@ def parameter_study(make_system, params, excitation, omega, *, protocol="rest",
     Notes
     -----
     Each block of designs is one call of the batched engine
-    (:func:`hslds.analysis.transmissibility.transmissibility_many`). Each point equals
+    (:func:`hslds.analysis.forced_response.transmissibility_many`). Each point equals
     ``hslds.transmissibility(make_system(**design), excitation, omega, protocol, solver,
     settings=settings, multistability=multistability)`` bit for bit, whatever the
     scheduler and the blocks (PHYSICS.md §3 for the steady-state evidence; paper Eq. 12-13

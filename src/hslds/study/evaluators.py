@@ -92,7 +92,7 @@ STUDY_MULTISTABILITY = ("off", "protocols", "perturbed")
 
 def multistability_starts(protocol: str, mode: str) -> tuple:
     """Names of the starts each point is run from, the asked protocol first, in the order
-    of :attr:`hslds.analysis.transmissibility.Multistability.starts` (checked against
+    of :attr:`hslds.analysis.forced_response.Multistability.starts` (checked against
     every result)."""
     from ..results import PROTOCOLS
 
@@ -111,7 +111,7 @@ class TimeIntegration:
     """Steady-state time integration (:func:`hslds.transmissibility`) as a study's analysis.
 
     A block of designs is one call of the batched engine
-    (:func:`hslds.analysis.transmissibility.transmissibility_many`): every point of every
+    (:func:`hslds.analysis.forced_response.transmissibility_many`): every point of every
     design (and of every multistability start) in one compiled run, the set-up of each
     distinct System done once.
 
@@ -127,7 +127,7 @@ class TimeIntegration:
         ``**options`` override single fields (``tol_db=``, ``samples_per_period=``, ...).
     multistability : {"off", "protocols", "perturbed"}
         The engine's evidence of coexisting steady states
-        (:data:`hslds.analysis.transmissibility.MULTISTABILITY_MODES`). ``"off"``
+        (:data:`hslds.analysis.forced_response.MULTISTABILITY_MODES`). ``"off"``
         (default): one integration per point. ``"protocols"``: every point also from rest
         and along both sweeps (3 integrations per point, 4 for ``protocol="linear"``);
         ``"perturbed"`` 6. Adds the dimension ``start`` and ``T_db_start``,
@@ -191,7 +191,7 @@ class TimeIntegration:
         return len(self.starts)
 
     def identity(self) -> dict:
-        from ..analysis.transmissibility import MULTISTABILITY_DB
+        from ..analysis.forced_response import MULTISTABILITY_DB
 
         out = {"method": self.name, "protocol": self.protocol,
                "multistability": self.multistability,
@@ -243,7 +243,7 @@ class TimeIntegration:
                                   "the system linearised at rest"}),
         }
         if self.multistability != "off":
-            from ..analysis.transmissibility import MULTISTABILITY_DB
+            from ..analysis.forced_response import MULTISTABILITY_DB
 
             st = ("start", "omega")
             out.update({
@@ -271,7 +271,7 @@ class TimeIntegration:
     # ------------------------------------------------------------------ evaluation
     def run(self, systems, excitations, omega) -> list:
         """The engine on these systems: one :class:`TransmissibilityResult` each."""
-        from ..analysis.transmissibility import transmissibility_many
+        from ..analysis.forced_response import transmissibility_many
 
         return transmissibility_many(systems, excitations, omega, self.protocol, self.solver,
                                      settings=self.settings,

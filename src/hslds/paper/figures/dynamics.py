@@ -30,11 +30,12 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from ...analysis.forced_response import TransmissibilityResult, transmissibility
 from ...analysis.onset import REFINEMENT_SOLVER, REFINEMENT_TOL_DB
 from ...analysis.onset import onset_frequency as _onset_frequency
-from ...analysis.transmissibility import TransmissibilityResult, transmissibility
 from ...model import hslds_coefficients
 from ...plotting import style_context
+from ...results import PROTOCOLS as _PROTOCOLS
 from ...solvers.timeint import DormandPrince, ScipyReference, SteadyStateSettings
 from ..raft import eccentric_excitation, standard_system, vertical_excitation
 from ._base import Claim, FigureResult, PaperFigure, decoded_attrs
@@ -73,8 +74,9 @@ REFERENCE_SOLVER = ScipyReference(method="DOP853", rtol=1e-10)
 MODE_PEAK_TOL = 0.05
 #: an envelope over protocols above the from-rest curve by more than this [dB] is reported
 ENVELOPE_TOL_DB = 1.0
-#: the protocols every curve is computed under (the drawn one first)
-PROTOCOLS = ("rest", "sweep-up", "sweep-down")
+#: the protocols every curve is computed under (the drawn one first): the library's list
+#: without the "linear" start, which is a solver aid rather than a physical history
+PROTOCOLS = tuple(p for p in _PROTOCOLS if p != "linear")
 ONSET_PROTOCOLS = PROTOCOLS
 _DIRS = ("x", "y", "z")
 _DOFS = ("x", "y", "z", "alpha", "beta", "gamma")
@@ -554,7 +556,7 @@ def _harmonic_verdict(found, lateral_modes=None, tol=0.1):
 
 
 def _harmonic_name(order):
-    from ...analysis.transmissibility import harmonic_name
+    from ...analysis.forced_response import harmonic_name
 
     return harmonic_name(order) if np.isfinite(order) else "?"
 
