@@ -2,14 +2,27 @@
 
 Layers, each depending only on those above it in this list:
 
-``hslds.model``     rigid body, isolators, force laws, System (paper Eq. 1-2), excitation
-``hslds.solvers``   statics, time integration
-``hslds.analysis``  modes, transmissibility, sweeps, design checks
+``hslds.model``     rigid body, isolators, force laws, System (paper Eq. 1-2), its
+                    linearisation, excitation
+``hslds.solvers``   statics, time integration, harmonic balance, shooting
+``hslds.results``   the result contract every analysis result follows
+``hslds.analysis``  modes, transmissibility (time integration and harmonic balance),
+                    onset frequency, swing and inclination checks
+``hslds.study``     parameter studies (local or on a Dask cluster, Zarr stores)
+``hslds.design``    design optimisation (Pareto fronts of isolation against swing)
 ``hslds.paper``     the seed paper's raft, reduced models and figures
 ``hslds.config``    TOML configuration files (a user's raft, or the paper's)
 ``hslds.cli``       the ``hslds`` command line
+
+References
+----------
+B. Li, C. Shuai, J. Ma, "Mechanical characteristics analysis of high dimensional vibration
+isolation systems based on high-static-low-dynamic stiffness technology", Scientific
+Reports 14 (2024) 8212, published 8 April 2024 (the seed paper, cited as "paper Eq. N");
+PHYSICS.md (the specification, cited as "PHYSICS.md §N").
 """
 
+from ._lazy import lazy_attributes
 from .analysis import linear_transmissibility, modes
 from .model import (
     CubicLaw,
@@ -45,16 +58,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name):
-    if name in _LAZY:
-        import importlib
-
-        return getattr(importlib.import_module(_LAZY[name], __name__), name)
-    raise AttributeError(f"module 'hslds' has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(list(globals()) + list(_LAZY))
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY)
 
 __all__ = [
     "RigidBody", "Isolator", "IsolatorLimits", "System", "Excitation", "PaperUnits",

@@ -5,6 +5,7 @@
 solvers, it is imported on first use so that ``import hslds.analysis`` stays light.
 """
 
+from .._lazy import lazy_attributes
 from .linear import LinearTransmissibility, Modes, linear_transmissibility, modes
 
 # analyses that load the compiled solvers, imported on first use: name -> module
@@ -19,16 +20,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name):
-    if name in _LAZY:
-        import importlib
-
-        return getattr(importlib.import_module(_LAZY[name], __name__), name)
-    raise AttributeError(f"module 'hslds.analysis' has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(list(globals()) + list(_LAZY))
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY)
 
 
 __all__ = ["Modes", "modes", "LinearTransmissibility", "linear_transmissibility", *_LAZY]
