@@ -67,17 +67,40 @@ class _InterruptedSave(FigureResult):
         raise KeyboardInterrupt
 
 
+def _wait_for(condition, timeout=120.0, what="condition"):
+    """Poll ``condition`` until true: an event, not a guessed duration, so that a loaded
+    2-core machine (shared by several test runs) only makes the test slower, never wrong;
+    the generous timeout only bounds a run whose event never comes."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if condition():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+def _write_atomic(path, text):
+    """Readers polling for ``path`` never see it empty or half-written."""
+    tmp = f"{path}.{os.getpid()}.tmp"
+    with open(tmp, "w") as fh:
+        fh.write(text)
+    os.replace(tmp, path)
+
+
 def fake_figure(number, *, sleep=0.0, raise_on_call=None, error=None, pid_dir=None,
-                interrupt_in_save=False):
+                interrupt_in_save=False, wait_for=None):
     """A figure function: a line plot, a one-variable dataset and two claims.
 
     ``pid_dir``: write ``figNN.pid`` (the worker's PID) there when the figure starts.
+    ``wait_for``: a condition (e.g. other figures' files written) the figure waits for
+    before it goes on (to its ``error``, if any).
     """
 
     def figure_function():
         if pid_dir is not None:
-            with open(os.path.join(pid_dir, f"fig{number:02d}.pid"), "w") as fh:
-                fh.write(str(os.getpid()))
+            _write_atomic(os.path.join(pid_dir, f"fig{number:02d}.pid"), str(os.getpid()))
+        if wait_for is not None:
+            _wait_for(wait_for, what=f"the condition of fake Fig. {number}")
         CALLS.append(number)
         if raise_on_call is not None and len(CALLS) == raise_on_call:
             raise KeyboardInterrupt
@@ -180,7 +203,15 @@ def test_reproduce_serial_writes_every_file_and_the_report(fakes, tmp_path):
 
 
 def test_reproduce_parallel_uses_worker_processes(fakes, tmp_path):
-    fakes({n: {"sleep": 0.3} for n in (2, 3, 4, 5)})
+    # each figure waits until two workers have started one (a barrier, not a sleep: on a
+    # loaded machine one quick worker could otherwise take all four before the other runs)
+    pids = tmp_path / "pids"
+    pids.mkdir()
+
+    def two_workers():
+        return len({p.read_text() for p in pids.glob("fig*.pid")}) >= 2
+
+    fakes({n: {"pid_dir": str(pids), "wait_for": two_workers} for n in (2, 3, 4, 5)})
     out = tmp_path / "out"
     res = run(["reproduce", "-o", out, "-j", 2, "-f", "2-5"])
     assert res.exit_code == 0, res.output
@@ -227,8 +258,13 @@ def test_keyboard_interrupt_keeps_finished_figures_and_exits_130(fakes, tmp_path
     out = tmp_path / "out"
     if jobs == 1:  # the third figure computed raises, whichever it is
         fakes({n: {"raise_on_call": 3} for n in (2, 3, 4, 5)})
-    else:  # forked workers do not share CALLS: Fig. 2 (scheduled last) raises after 1 s
-        fakes({2: {"sleep": 1.0, "error": KeyboardInterrupt()}, 3: {}, 4: {}, 5: {}})
+    else:  # forked workers do not share CALLS: Fig. 2 (scheduled last) raises once the
+        # other three are written (an event: however loaded the machine, they are done)
+        def others_written():
+            return all((out / f"fig{n:02d}.json").exists() for n in (3, 4, 5))
+
+        fakes({2: {"wait_for": others_written, "error": KeyboardInterrupt()}, 3: {}, 4: {},
+               5: {}})
     res = run(["reproduce", "--out", out, "--jobs", jobs, "-f", "2-5"])
     line = one_error_line(res, code=130)
     finished = sorted(int(p.stem[3:]) for p in out.glob("fig*.json"))
@@ -248,16 +284,6 @@ def _alive(pid: int) -> bool:
             return "\nState:\tZ" not in fh.read()
     except FileNotFoundError:
         return False
-
-
-def _wait_for(condition, timeout=120.0, what="condition"):
-    """Poll ``condition`` until true; generous timeout for a loaded 2-core machine."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if condition():
-            return
-        time.sleep(0.05)
-    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
 def _start_background_run(tmp_path, out, pid_dir, figures="2-5"):
@@ -333,7 +359,7 @@ def test_interrupt_stops_workers_keeps_finished_files_one_line(tmp_path, sig, gr
     assert not list(out.glob("fig02.*")) and not list(out.glob("fig03.*"))
     assert not (out / "report.html").exists()
     assert not list(out.glob(".tmp-*")) and not list(out.glob("*.part"))
-    _wait_for(lambda: not any(_alive(p) for p in workers), 60, "the workers to end")
+    _wait_for(lambda: not any(_alive(p) for p in workers), 120, "the workers to end")
     # the lock was released: the next run goes ahead and reuses Figs. 4 and 5
     manifest = json.loads((out / "manifest.json").read_text())["figures"]
     assert sorted(manifest) == ["4", "5"]
@@ -345,7 +371,7 @@ def test_workers_die_with_a_killed_parent_and_its_lock_is_stale(tmp_path, fakes)
     out = tmp_path / "out"
     proc, workers = _start_background_run(tmp_path, out, tmp_path / "pids")
     _finish(proc, signal.SIGKILL, group=False)
-    _wait_for(lambda: not any(_alive(p) for p in workers), 60, "the workers to die")
+    _wait_for(lambda: not any(_alive(p) for p in workers), 120, "the workers to die")
     assert (out / ".hslds-reproduce.lock").exists()  # left behind, held by no one
     fakes({n: {} for n in (2, 3, 4, 5)})
     res = run(["reproduce", "--out", out, "-j", 1, "-f", "2-5"])
@@ -860,6 +886,22 @@ def test_genset_heel_turns_about_its_fore_aft_axis_and_loads_y():
     assert "load_axes: body axes x, y, z" in table and "starboard -y" in table
     text = run(["check", genset]).stdout
     assert "ship axes: forward +x (fore-aft), up +z, starboard -y" in text
+    # every case of the check prints its load in body axes: a heel loads y, a trim x
+    # (the same closed form, W = 196 136 N); the table lists them below the verdicts
+    assert "Loads of the cases (body axes x, y, z;" in text
+    import csv
+
+    doc = run(["check", genset, "-F", "csv"]).stdout
+    assert "# load_axes: body axes x, y, z;" in doc
+    rows = {r["case"]: r for r in csv.DictReader(csv_rows(doc))}
+    for case, heel, trim in (("static heel +15", 15.0, 0.0), ("static trim -5", 0.0, -5.0),
+                             ("dynamic roll +22.5 + pitch +7.5", 22.5, 7.5)):
+        r, p = np.deg2rad(heel), np.deg2rad(trim)
+        # heel r about the fore-aft x, then trim p about the athwartship axis (x forward,
+        # y to port): F = W (cos r sin p, -sin r, 1 - cos r cos p) (PHYSICS.md section 5)
+        expect = W * np.array([np.cos(r) * np.sin(p), -np.sin(r), 1 - np.cos(r) * np.cos(p)])
+        got = [float(rows[case][f"F{a} [N]"]) for a in "xyz"]
+        np.testing.assert_allclose(got, expect, rtol=1e-12, atol=1e-8)
 
 
 def test_roll_and_pitch_help_names_the_axes_and_undeclared_axes_warn(configs, tmp_path):
@@ -1061,3 +1103,27 @@ def test_a_huge_excitation_is_beyond_stroke_and_validity_not_converged(tmp_path)
     assert "converged" not in lib.statuses
     assert np.max(lib.peak_deflection) > 1.0  # metres, against a 15 mm stroke
     assert any("three-spring law" in w for w in lib.warnings)
+
+
+def test_a_multistable_warning_points_to_this_commands_options(tmp_path):
+    # issue 11.3/11.4: the remedies and pointers of a message are what the CLI's user can
+    # reach. The QZS-like raft (l_hat 0.7) under the eccentric excitation has coexisting
+    # steady states at Omega 0.55 and 0.6 (the upward sweep from 0.45 stays on the upper
+    # branch); the library's Python pointer (db_worst / db_best) becomes the protocols
+    # that give each branch, and they do differ (by 12 and 18 dB)
+    path = tmp_path / "multi.toml"
+    path.write_text('units = "paper"\n[layout]\ntype = "paper-raft"\nl_hat = 0.7\n'
+                    '[excitation]\ntype = "paper-eccentric"\n'
+                    '[analysis.frequency]\nvalues = [0.45, 0.5, 0.55, 0.6]\n')
+    res = run(["transmissibility", path, "-F", "json"])
+    assert res.exit_code == 0, res.output
+    multi = [ln for ln in res.stderr.splitlines() if "multistable" in ln]
+    assert len(multi) == 1 and multi[0].startswith("warning: 2 multistable (Omega 0.55, 0.6)")
+    assert "--protocol rest, sweep-up or sweep-down" in multi[0] and "hslds frf" in multi[0]
+    doc = json.loads(res.stdout)
+    assert "db_worst" not in res.stderr and "db_worst" not in json.dumps(doc)
+    # the branches it points to: the sweeps' T_z differ by several dB at some point
+    up, down = (json.loads(run(["transmissibility", path, "--protocol", p, "-F",
+                                "json"]).stdout)["rows"] for p in ("sweep-up", "sweep-down"))
+    gap = max(abs(a["T_z [dB]"] - b["T_z [dB]"]) for a, b in zip(up, down, strict=True))
+    assert gap > 10.0

@@ -74,8 +74,10 @@ def test_els_tz_crosses_zero_db_at_sqrt2():
 
 
 def _random_body(rng):
+    # three point masses at A's columns plus a sphere: a body's inertia (I1 + I2 >= I3)
     A = rng.normal(size=(3, 3))
-    return RigidBody(float(rng.uniform(0.5, 3.0)), A @ A.T + 0.5 * np.eye(3))
+    return RigidBody(float(rng.uniform(0.5, 3.0)),
+                     np.trace(A @ A.T) * np.eye(3) - A @ A.T + 0.5 * np.eye(3))
 
 
 def _random_linear_system(seed):

@@ -169,8 +169,10 @@ def _random_system(seed, n=None):
                                            float(rng.uniform(0.6, 1.0)),
                                            float(rng.uniform(0, 1.5)), float(rng.uniform(0.2, 2))))
         laws.append(tuple(axes))
+    # three point masses at A's columns plus a sphere: a body's inertia (I1 + I2 >= I3)
     A = rng.normal(size=(3, 3))
-    body = RigidBody(float(rng.uniform(0.5, 3)), A @ A.T + np.eye(3))
+    body = RigidBody(float(rng.uniform(0.5, 3)), np.trace(A @ A.T) * np.eye(3) - A @ A.T
+                     + np.eye(3))
     iso = [Isolator(pos[i], laws=laws[i], damping=rng.uniform(0, 0.3, 3), orientation=T[i])
            for i in range(n)]
     return System(body, iso), rng

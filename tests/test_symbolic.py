@@ -157,9 +157,10 @@ def _random_layout(seed):
     laws = [[list(rng.uniform(0.2, 2.0, size=1)) + list(rng.normal(size=int(rng.integers(0, 7))))
              for _ in range(3)] for _ in range(n)]
     damp = rng.uniform(0, 0.5, size=(n, 3))
-    # inertia with products of inertia (Eq. 2), symmetric positive definite
+    # inertia with products of inertia (Eq. 2) of three point masses at A's columns, plus
+    # a sphere's: symmetric positive definite and a body's (I1 + I2 >= I3)
     A = rng.normal(size=(3, 3))
-    J = A @ A.T + np.eye(3)
+    J = np.trace(A @ A.T) * np.eye(3) - A @ A.T + np.eye(3)
     body = RigidBody(float(rng.uniform(0.5, 5.0)), J)
     isolators = [Isolator(pos[i], laws=tuple(PolynomialLaw(tuple(laws[i][a])) for a in range(3)),
                           damping=damp[i], orientation=T[i]) for i in range(n)]

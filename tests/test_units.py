@@ -75,3 +75,28 @@ def test_paper_units_round_trips(mass, k_z, l_c, n, value):
     assert u.time_s(1.0) * u.omega_n == pytest.approx(1.0, rel=1e-15)
     assert u.force_scale == pytest.approx(n * k_z * l_c, rel=1e-15)
     assert u.moment_scale == pytest.approx(n * k_z * l_c**2, rel=1e-15)
+
+
+def test_si_transmissibility_says_omega_in_its_messages_not_the_papers_Omega():
+    # issue 11.6: an SI result names its frequencies omega [rad/s]; the paper's Omega is
+    # omega / omega_n. QZS (l_hat 0.667) at Omega = 0.2 (the 1/5 superharmonic) with 4
+    # samples per period: under-resolved (tests/test_transmissibility), in SI here
+    from hslds.paper import standard_system_si
+
+    sys_si, units = standard_system_si(M, M * L_C**2 * np.eye(3), K_Z, L_C, 2.4 * L_C,
+                                       0.07 * L_C, l_hat=0.667)
+    A = eccentric_excitation().amplitude.real
+    exc = Excitation(force=units.force_n(A[:3]), moment=units.moment_nm(A[3:]))
+    w = 0.2 * units.omega_n
+    T = hslds.transmissibility(sys_si, exc, [w], samples_per_period=4, band_factor=0,
+                               multistability="off")
+    assert T.statuses == ("under-resolved",)
+    coarse = [m for m in T.warnings if "under-resolved" in m]
+    assert len(coarse) == 1 and f"omega {w:.4g}" in coarse[0]
+    assert "Omega" not in " ".join(T.warnings) + T.message
+    assert T.describe_point(0).startswith(f"omega={w:.4g}: under-resolved")
+    # the paper's raft keeps its Omega
+    paper = hslds.transmissibility(standard_system(0.667), eccentric_excitation(), [0.2],
+                                   samples_per_period=4, band_factor=0, multistability="off")
+    assert "(Omega 0.2)" in " ".join(paper.warnings)
+    assert paper.describe_point(0).startswith("Omega=0.2: ")

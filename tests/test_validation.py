@@ -65,6 +65,22 @@ def test_inertia_wrong_shape(J):
     raises(lambda: RigidBody(1.0, J), "'inertia'", "shape")
 
 
+def test_inertia_no_body_has():
+    # issue 11.2, in the Python API as in a config file: I1 + I2 - I3 = 2 int r3^2 dm >= 0,
+    # so Izz > Ixx + Iyy is no mass distribution (the genset with Izz 80 000 > 76 500)
+    raises(lambda: RigidBody(1.0, np.diag([1.0, 1.0, 3.0])), "'inertia'", "principal moments",
+           re.escape("1 + 1 < 3"), "at most the sum of the other two")
+    raises(lambda: RigidBody.from_moments(20000.0, 14500.0, 62000.0, 80000.0), "'inertia'",
+           re.escape("1.45e+04 + 6.2e+04 < 8e+04"))
+    # off the principal axes too: a rotated tensor with the same eigenvalues
+    c, s = np.cos(0.3), np.sin(0.3)
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ np.array(
+        [[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+    raises(lambda: RigidBody(1.0, R @ np.diag([1.0, 2.0, 3.5]) @ R.T), "'inertia'", "3.5")
+    # a flat plate has equality (Izz = Ixx + Iyy), and is a body
+    assert RigidBody(1.0, np.diag([1.0, 2.0, 3.0])).inertia[2, 2] == 3.0
+
+
 def test_inertia_nan():
     J = np.eye(3)
     J[1, 1] = np.nan

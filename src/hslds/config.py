@@ -87,6 +87,7 @@ from .model import (
     orientation_from_euler,
 )
 from .model.axes import AXIS_NAMES, PAPER_AXES, ShipAxes
+from .model.body import check_principal_moments
 from .model.limits import IsolatorLimits
 from .model.system import UnitLabels
 from .paper.raft import (
@@ -314,14 +315,17 @@ def _parse_body(tab, path, unit_system, *, optional_for_paper=False):
 
 
 def _check_principal_moments(J, path):
-    """No body has principal moments with I1 + I2 < I3 (I1 + I2 - I3 = 2 int r3^2 dm)."""
+    """No body has principal moments with I1 + I2 < I3: refused under the key path before
+    anything is built (the check is the model's, :func:`hslds.model.body.
+    check_principal_moments`)."""
     if not np.allclose(J, J.T, rtol=0, atol=1e-12 * max(np.max(np.abs(J)), 1e-300)):
         return  # RigidBody names the asymmetry
-    eig = np.linalg.eigvalsh(0.5 * (J + J.T))
-    if eig[0] > 0 and eig[0] + eig[1] < eig[2] * (1.0 - 1e-9):
-        raise _err(path, f"has principal moments {np.array2string(eig, precision=4)} [kg m^2]: "
-                         f"no body has them ({eig[0]:.4g} + {eig[1]:.4g} < {eig[2]:.4g}); each "
-                         "principal moment must be at most the sum of the other two")
+    if np.linalg.eigvalsh(0.5 * (J + J.T))[0] <= 0:
+        return  # RigidBody names the indefinite tensor
+    try:
+        check_principal_moments(J)
+    except ValueError as exc:
+        raise _err(path, str(exc).removeprefix("parameter 'inertia' ")) from None
 
 
 def _parse_law(tab, path, unit_system):

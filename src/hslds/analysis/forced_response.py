@@ -431,7 +431,8 @@ class TransmissibilityResult(Result):
 
     def describe_point(self, i: int) -> str:
         """One line about point i: T, status, period, dominant harmonic per direction."""
-        parts = [f"Omega={self.omega[i]:.4g}: {self.statuses[i]}"]
+        sym = "omega" if self.units.is_si else "Omega"
+        parts = [f"{sym}={self.omega[i]:.4g}: {self.statuses[i]}"]
         if self.period[i]:
             parts.append(f"period {self.period[i]}")
         for d, v in enumerate(DIRECTIONS):
@@ -647,26 +648,28 @@ def _warnings(res):
     omega = res.omega
     st = run.status
     out = []
+    # the frequencies' symbol: the paper's Omega only in its units (SI: omega [rad/s])
+    sym = "omega" if res.units.is_si else "Omega"
     nonper = np.flatnonzero(st == _core.NOT_PERIODIC)
     if nonper.size:
         out.append(
-            f"{nonper.size} not periodic (Omega {_fmt_list(omega[nonper])}): T is the "
+            f"{nonper.size} not periodic ({sym} {_fmt_list(omega[nonper])}): T is the "
             f"RMS over the windows after the first, spread between windows up to "
             f"{np.nanmax(res.spread_db[nonper]):.2g} dB")
     drift = np.flatnonzero(st == _core.NOT_CONVERGED)
     if drift.size:
-        out.append(f"{drift.size} periodic but windows still drifting (Omega "
+        out.append(f"{drift.size} periodic but windows still drifting ({sym} "
                    f"{_fmt_list(omega[drift])}): increase max_windows")
     for code in _FAILED:
         idx = np.flatnonzero(st == code)
         if idx.size:
-            out.append(f"{idx.size} {STATUS_NAMES[code]} (Omega {_fmt_list(omega[idx])}): "
+            out.append(f"{idx.size} {STATUS_NAMES[code]} ({sym} {_fmt_list(omega[idx])}): "
                        "T is NaN there")
     coarse = np.flatnonzero(np.array(res.statuses) == "under-resolved")
     if coarse.size:
         out.append(f"{coarse.size} under-resolved: T from the even and odd samples differ "
                    f"by more than tol_db (up to {np.nanmax(res.aliasing_db[coarse]):.2g} dB; "
-                   f"Omega {_fmt_list(omega[coarse])}): raise samples_per_period or "
+                   f"{sym} {_fmt_list(omega[coarse])}): raise samples_per_period or "
                    "band_factor")
     ref = run.excitation_rms
     noref = [DIRECTIONS[d] for d in range(3) if np.all(ref[:, d] == 0)]
@@ -679,7 +682,7 @@ def _warnings(res):
         idx = np.flatnonzero(ms.multistable)
         with np.errstate(invalid="ignore"), _quiet():
             gap = np.nanmax(ms.db_max[idx] - ms.db_min[idx])
-        out.append(f"{idx.size} multistable (Omega {_fmt_list(omega[idx])}): starts "
+        out.append(f"{idx.size} multistable ({sym} {_fmt_list(omega[idx])}): starts "
                    f"({', '.join(ms.starts)}) reach different steady states, T differing by "
                    f"up to {gap:.3g} dB; db_worst / db_best hold the envelope")
     return out

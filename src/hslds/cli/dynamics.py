@@ -94,9 +94,17 @@ _OPTION_NAMES = {"samples_per_period": "--samples-per-period", "band_factor": "-
                  "max_windows": "--max-windows", "tol_db": "--tol-db"}
 
 
+#: what the library's messages point to in Python, as this command's user reaches it
+_CLI_TERMS = {"db_worst / db_best hold the envelope": (
+    "each start's branch is --protocol rest, sweep-up or sweep-down (hslds frf finds "
+    "every periodic state)")}
+
+
 def _as_options(text: str) -> str:
     for name, option in _OPTION_NAMES.items():
         text = text.replace(name, option)
+    for term, cli in _CLI_TERMS.items():
+        text = text.replace(term, cli)
     return text
 
 
@@ -220,7 +228,8 @@ def transmissibility(config, protocol, tol_db, samples_per_period, band_factor, 
             "points": int(w.size), "converged_points": int(np.sum(result.converged)),
             "non_periodic_points": int(np.sum(~np.asarray(result.periodic, dtype=bool))
                                        ) - not_run,
-            "failed_points": int(np.sum(result.failed)) - not_run, "message": result.message,
+            "failed_points": int(np.sum(result.failed)) - not_run,
+            "message": _as_options(result.message),
             "elapsed_s": round(float(counters.get("elapsed_s", float("nan"))), 3),
             "solver_steps": counters.get("steps"),
             "settings": ", ".join(f"{k} {getattr(result.settings, k)}" for k in (

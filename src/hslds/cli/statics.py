@@ -253,19 +253,29 @@ def check(config, rules, isolators, fmt, out):
     kwargs = {"rules": list(rules)} if rules else {}
     with user_errors(config):
         result = hslds.inclination_check(cfg.system, cfg.limits, **kwargs)
+    from ..analysis.swing import gravity_load
+
     fmt = format_from(fmt, out)
+    # each case's load, as the check applied it (the weight's change, at the centre of
+    # gravity, in body axes): the same function, weight and axes as inclination_check
+    loads = np.array([gravity_load(result.rated_load, case.heel, case.trim,
+                                   axes=result.axes)[0] for _, case in result.cases])
+    force = result.units.force
     du = np.asarray(result.deflection_utilisation).max(axis=(1, 2))
     fu = np.asarray(result.force_utilisation).max(axis=(1, 2))
     worst = np.argmax(np.asarray(result.utilisation), axis=1) + 1
     columns = ["rules", "case", "heel [deg]", "trim [deg]", "kind", "status",
                "deflection utilisation [%]", "force utilisation [%]", "worst isolator",
-               "passed"]
+               "passed"] + [f"F{a} [{force}]" for a in "xyz"]
     rows = [(key, case.name, case.heel, case.trim, case.kind, str(result.statuses[k]),
              round(100 * float(du[k]), 1), round(100 * float(fu[k]), 1), int(worst[k]),
-             bool(result.passed_case[k]))
+             bool(result.passed_case[k])) + tuple(float(v) + 0.0 for v in loads[k, :3])
             for k, (key, case) in enumerate(result.cases)]
+    load_axes = ("body axes x, y, z; the change of the weight vector at the centre of "
+                 "gravity, moments zero")
     info = {"config": str(config), "passed": bool(result.passed), "message": result.message,
             "weight": float(result.rated_load), "axes": result.axes.describe(),
+            "load_axes": load_axes,
             "sources": "; ".join(f"{r.key}: {r.source}" for r in result.rules),
             **summary_warnings(cfg, result, fmt)}
     warn(result.warnings)
@@ -274,6 +284,11 @@ def check(config, rules, isolators, fmt, out):
                 + result.table())
         if isolators:
             text += "\n\n" + result.isolator_table()
+        text += "\n\n" + render(
+            ["rules", "case"] + [f"F{a} [{force}]" for a in "xyz"],
+            [(key, case.name, *(float(v) + 0.0 for v in loads[k, :3]))
+             for k, (key, case) in enumerate(result.cases)], "table",
+            title=f"Loads of the cases ({load_axes})")
     else:
         text = render(columns, rows, fmt, info=info)
     emit(text, out)

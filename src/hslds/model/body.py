@@ -8,7 +8,19 @@ import numpy as np
 
 from .._validation import as_real_array, check_positive
 
-__all__ = ["RigidBody"]
+__all__ = ["RigidBody", "check_principal_moments"]
+
+
+def check_principal_moments(J) -> None:
+    """Raise ValueError when no body has the principal moments of the (symmetric,
+    positive definite) inertia tensor ``J``: each must be at most the sum of the other
+    two, since ``I1 + I2 - I3 = 2 int r3^2 dm >= 0`` (a flat plate has equality)."""
+    eig = np.linalg.eigvalsh(0.5 * (np.asarray(J, dtype=float) + np.asarray(J, dtype=float).T))
+    if eig[0] + eig[1] < eig[2] * (1.0 - 1e-9):
+        raise ValueError(
+            f"parameter 'inertia' has principal moments {np.array2string(eig, precision=4)}: "
+            f"no body has them ({eig[0]:.4g} + {eig[1]:.4g} < {eig[2]:.4g}); each principal "
+            "moment must be at most the sum of the other two")
 
 
 @dataclass(frozen=True, eq=False)
@@ -22,7 +34,9 @@ class RigidBody:
     inertia : array_like, shape (3, 3)
         Inertia tensor about the centre of gravity [kg m^2]: the lower-right block of
         paper Eq. (2), ``[[Ixx, -Ixy, -Ixz], [-Iyx, Iyy, -Iyz], [-Izx, -Izy, Izz]]``,
-        symmetric positive definite. A length-3 vector is read as the diagonal.
+        symmetric positive definite, with each principal moment at most the sum of the
+        other two (as every mass distribution has). A length-3 vector is read as the
+        diagonal.
 
     Notes
     -----
@@ -54,6 +68,7 @@ class RigidBody:
                 f"parameter 'inertia' has eigenvalues {np.array2string(eig, precision=4)}: "
                 "must be positive definite (all principal moments > 0)"
             )
+        check_principal_moments(J)
         J.setflags(write=False)
         object.__setattr__(self, "mass", m)
         object.__setattr__(self, "inertia", J)
