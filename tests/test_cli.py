@@ -661,7 +661,11 @@ def test_transmissibility_of_the_els_equals_the_linear_frequency_response(config
     assert res.exit_code == 0, res.output
     import csv
 
-    rows = list(csv.DictReader(csv_rows(out.read_text())))
+    text = out.read_text()
+    # the CSV keeps the summary: '#' lines above the header (issue 11.3)
+    assert text.startswith("# Force transmissibility of") and "# status: converged" in text
+    assert "# settings: tol_db 0.01, samples_per_period 16" in text
+    rows = list(csv.DictReader(csv_rows(text)))
     omega = np.array([float(r["Omega"]) for r in rows])
     np.testing.assert_allclose(omega, np.linspace(0.5, 2.0, 4))
     ref = hslds.linear_transmissibility(standard_system(l_hat=1.0), vertical_excitation(), omega)
@@ -853,6 +857,31 @@ def test_first_run_announces_the_compilation_before_the_progress(configs, monkey
     assert res.exit_code == 0 and "about 37 s" in res.stdout and "done in" in res.stdout
 
 
+def test_reproduce_announces_the_compilation_before_the_first_figure(fakes, tmp_path,
+                                                                     monkeypatch):
+    # issue 11.5: a fresh installation's first run says it compiles (and how long that
+    # takes) before any figure starts, so no figure's time or the bar's ETA includes it
+    from hslds import warmup
+
+    calls = []
+    monkeypatch.setattr(warmup, "compiled_state", lambda parts=warmup.PARTS: warmup.CompiledState(
+        tuple(parts), False, 42.0, True))
+    monkeypatch.setattr(warmup, "warm_up", lambda parts=warmup.PARTS, progress=None: (
+        calls.append(("in process", tuple(parts))) or {p: 0.1 for p in parts}))
+    monkeypatch.setattr(warmup, "warm_up_in_subprocess", lambda parts=warmup.PARTS: (
+        calls.append(("subprocess", tuple(parts))) or {p: 0.1 for p in parts}))
+    fakes({2: {}, 6: {}})
+    res = run(["reproduce", "--out", tmp_path / "out", "-j", 1, "-f", "2,6"])
+    assert res.exit_code == 0, res.output
+    lines = res.stdout.splitlines()
+    assert lines[0] == "compiling the solvers (one time, about 42 s)"
+    assert lines[1].startswith("solvers compiled in ") and lines[2].startswith("fig")
+    # Fig. 6 is a dynamics figure: both parts, compiled in this process (one job)
+    assert calls == [("in process", ("statics", "dynamics"))]
+    quiet = run(["reproduce", "--out", tmp_path / "q", "-j", 1, "-f", "2", "--quiet"])
+    assert quiet.exit_code == 0 and quiet.stdout == "" and "compiling" not in quiet.stderr
+
+
 # ------------------------------------------------------------------ ship axes
 EXAMPLES_DIR = os.path.join(os.path.dirname(DOCS), "examples")
 
@@ -1027,8 +1056,60 @@ def test_transmissibility_ctrl_c_writes_the_points_computed_marked_partial(confi
     assert rows[1]["T_z [dB]"] == "nan"
 
 
+@pytest.mark.parametrize("sig, group", [(signal.SIGINT, True), (signal.SIGTERM, False)])
+def test_transmissibility_killed_by_a_real_signal_writes_the_partial_result(configs, tmp_path,
+                                                                             sig, group):
+    """A real Ctrl-C (SIGINT to the process group, as a terminal sends it) or SIGTERM to
+    the process, arriving between two chunks: the points computed are written, marked
+    partial, one line on stderr and exit 130. The run waits for the signal after its
+    first point (an event written to a file, not a guessed delay)."""
+    started, out = tmp_path / "first-point-done", tmp_path / "T.csv"
+    script = tmp_path / "run_T.py"
+    script.write_text(textwrap.dedent(f"""
+        import os, sys, time
+        import hslds.analysis.forced_response as T
+        real = T.steady_state_many
+
+        def one_point_then_wait(*args, **kwargs):
+            def progress(done, total):
+                if done >= 1 and not os.path.exists({str(started)!r}):
+                    open({str(started)!r}, "w").close()
+                    time.sleep(600)  # the signal arrives here, between two chunks
+            return real(*args, **{{**kwargs, "chunk_size": 1, "progress": progress}})
+
+        T.steady_state_many = one_point_then_wait
+        from hslds.cli import main
+        main(["transmissibility", sys.argv[1], "--protocol", "sweep-up", "--out", sys.argv[2]],
+             prog_name="hslds")
+    """))
+    proc = subprocess.Popen([sys.executable, str(script), str(configs["els"]), str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True, env={**os.environ, "MPLBACKEND": "Agg"})
+    try:
+        def first_point_done():
+            if proc.poll() is not None:
+                raise AssertionError(f"the run ended early: {proc.communicate()}")
+            return started.exists()
+
+        _wait_for(first_point_done, what="the first point computed")
+    except BaseException:
+        os.killpg(proc.pid, signal.SIGKILL)
+        raise
+    _, stderr = _finish(proc, sig, group=group)
+    assert proc.returncode == 130, stderr
+    lines = [ln for ln in stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "Traceback" not in stderr, stderr
+    assert "interrupted; 1 of 4 points computed, written to" in lines[0]
+    text = out.read_text()
+    assert "# status: interrupted" in text and "# partial: yes" in text
+    import csv
+
+    rows = list(csv.DictReader(csv_rows(text)))
+    assert [r["status"] for r in rows] == ["converged", "not run", "not run", "not run"]
+
+
 def test_transmissibility_refuses_an_unwritable_out_before_any_work(configs, tmp_path,
-                                                                    monkeypatch):
+                                                                    monkeypatch, fakes):
     def must_not_run(*args, **kwargs):
         raise AssertionError("the computation started")
 
@@ -1044,6 +1125,20 @@ def test_transmissibility_refuses_an_unwritable_out_before_any_work(configs, tmp
         line = one_error_line(run(["transmissibility", configs["els"], "--out",
                                    locked / "T.csv"]))
         assert "permission denied" in line
+    # every analysis command checks its --out before its work, and says what is wrong
+    for command, extra, fn in (("modes", [], "modes"), ("statics", ["--roll", "5"],
+                                                        "static_equilibrium"),
+                               ("check", [], "inclination_check")):
+        monkeypatch.setitem(vars(hslds), fn, must_not_run)
+        line = one_error_line(run([command, configs["els"], *extra, "--out",
+                                   tmp_path / "a_file" / "x.csv"]))
+        assert f"hslds {command}: error: parameter '--out'" in line
+        assert "'a_file' is not a directory" in line.replace(str(tmp_path) + os.sep, "")
+    # reproduce: an --out that is a file, or under one, before any figure
+    fakes({2: {}})
+    for out in (tmp_path / "a_file", tmp_path / "a_file" / "sub"):
+        line = one_error_line(run(["reproduce", "--out", out, "-f", "2", "-j", 1]))
+        assert "'--out'" in line and CALLS == []
     # a bad engine option is refused before any work too, naming it
     line = one_error_line(run(["transmissibility", configs["els"], "--samples-per-period", "7"]))
     assert "'samples_per_period' = 7" in line and "even" in line

@@ -8,7 +8,15 @@ from pathlib import Path
 import click
 
 from ._app import CliError, main, user_errors, warn
-from .render import config_argument, emit, format_from, frequency_columns, output_options, render
+from .render import (
+    check_writable,
+    config_argument,
+    emit,
+    format_from,
+    frequency_columns,
+    output_options,
+    render,
+)
 
 STANDARD_GRAVITY = 9.80665  # [m/s^2], for the weight of an SI body without [limits]
 
@@ -45,6 +53,7 @@ def modes(config, fmt, out):
     from ..model import DOF_NAMES
 
     cfg = read_config(config)
+    check_writable(out)
     with user_errors(config):
         result = hslds.modes(cfg.system)
     freq_cols = frequency_columns(cfg)
@@ -147,6 +156,7 @@ def statics(config, roll, pitch, weight, load, fmt, out):
     from ..model.limits import motion_checks
 
     cfg = read_config(config)
+    check_writable(out)
     system = cfg.system
     inclination = {}
     if load is not None and (roll is not None or pitch is not None):
@@ -249,6 +259,7 @@ def check(config, rules, isolators, fmt, out):
     if cfg.limits is None:
         raise CliError(f"{config}: the config has no [limits] table (rated_load, "
                        "allowed_deflection, allowed_force), which this command needs")
+    check_writable(out)
     warn_undeclared_axes(cfg)
     kwargs = {"rules": list(rules)} if rules else {}
     with user_errors(config):
