@@ -1188,6 +1188,9 @@ def test_a_huge_excitation_is_beyond_stroke_and_validity_not_converged(tmp_path)
         res.stderr.splitlines()[-1])
     doc = json.loads(res.stdout)
     assert [r["status"] for r in doc["rows"]] == ["beyond stroke", "beyond stroke"]
+    # the load vector with its axes: F at s = (1.6, 0, 0.55) m gives M = s x F (Eq. 15)
+    assert doc["excitation"] == ("Fx = 0, Fy = 600, Fz = 1.8e+09 [N]; Mx = -330, "
+                                 "My = -2.88e+09, Mz = 960 [N m], body axes, times cos(omega t)")
     assert doc["status"] == "failed"  # no point has a usable answer within the hardware
     text = " | ".join(doc["warnings"])
     assert "peak deflection beyond the stroke: isolator" in text and "f 25 Hz" in text
@@ -1222,3 +1225,24 @@ def test_a_multistable_warning_points_to_this_commands_options(tmp_path):
                                 "json"]).stdout)["rows"] for p in ("sweep-up", "sweep-down"))
     gap = max(abs(a["T_z [dB]"] - b["T_z [dB]"]) for a, b in zip(up, down, strict=True))
     assert gap > 10.0
+
+
+def test_the_remedy_a_drift_warning_names_is_an_option_that_works(tmp_path):
+    # issue 11.3: "increase max_windows" is this command's --max-windows, and following it
+    # settles the point. The paper raft at Omega 0.7604 (its grid[72]) from rest:
+    # periodic, but T still drifts after the default 16 windows
+    paper = open(os.path.join(EXAMPLES_DIR, "paper_raft.toml")).read()
+    path = tmp_path / "drift.toml"
+    omega = float(np.linspace(0.05, 3.0, 300)[72])
+    path.write_text(paper.split("[analysis.frequency]")[0]
+                    + f"[analysis.frequency]\nvalues = [{omega!r}]\n")
+    res = run(["transmissibility", path, "-F", "json"])
+    drift = [ln for ln in res.stderr.splitlines() if "drifting" in ln]
+    assert drift == ["warning: 1 periodic but windows still drifting (Omega 0.7604): "
+                     "increase --max-windows"]
+    assert "max_windows" not in json.loads(res.stdout)["message"]
+    assert json.loads(res.stdout)["converged_points"] == 0
+    res = run(["transmissibility", path, "-F", "json", "--max-windows", "32"])
+    assert "drifting" not in res.stderr
+    doc = json.loads(res.stdout)
+    assert "max_windows 32" in doc["settings"] and doc["converged_points"] == 1
