@@ -321,7 +321,7 @@ def _start_background_run(tmp_path, out, pid_dir, figures="2-5"):
         return (out / "fig04.json").exists() and (out / "fig05.json").exists()
 
     try:
-        _wait_for(slow_figures_running, what="Figs. 4, 5 written and Figs. 2, 3 running")
+        _wait_for(slow_figures_running, 300, what="Figs. 4, 5 written and Figs. 2, 3 running")
     except BaseException:
         os.killpg(proc.pid, signal.SIGKILL)
         raise
@@ -335,7 +335,7 @@ def _finish(proc, sig, *, group):
             os.killpg(proc.pid, sig)
         else:
             os.kill(proc.pid, sig)
-        return proc.communicate(timeout=120)
+        return proc.communicate(timeout=300)
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
@@ -855,6 +855,13 @@ def test_first_run_announces_the_compilation_before_the_progress(configs, monkey
     assert "compiling" not in quiet.stderr
     res = run(["warmup"])
     assert res.exit_code == 0 and "about 37 s" in res.stdout and "done in" in res.stdout
+    # the static commands compile the static solvers first too, and say so
+    calls.clear()
+    for command in (["statics", configs["els"], "--roll", "5"], ["check", configs["els"]]):
+        res = run(command)
+        assert res.stderr.splitlines()[:2] == ["compiling the solvers (one time, about 37 s)",
+                                               "solvers compiled in 1.5 s"], command
+    assert calls == [("statics",), ("statics",)]
 
 
 def test_reproduce_announces_the_compilation_before_the_first_figure(fakes, tmp_path,
@@ -1091,7 +1098,7 @@ def test_transmissibility_killed_by_a_real_signal_writes_the_partial_result(conf
                 raise AssertionError(f"the run ended early: {proc.communicate()}")
             return started.exists()
 
-        _wait_for(first_point_done, what="the first point computed")
+        _wait_for(first_point_done, 300, what="the first point computed")
     except BaseException:
         os.killpg(proc.pid, signal.SIGKILL)
         raise

@@ -131,3 +131,19 @@ def show_progress(quiet: bool) -> bool:
         return sys.stdout.isatty() and sys.stderr.isatty()
     except (AttributeError, ValueError):
         return False
+
+
+def compile_phase(parts, quiet: bool) -> None:
+    """Compile the solvers first when they are not yet, announced as a phase of its own
+    (so that no progress bar's ETA includes it)."""
+    from .. import warmup
+
+    state = warmup.compiled_state(parts)
+    if state.ready:
+        return
+    if not quiet:
+        click.echo(f"compiling the solvers (one time, about {state.estimate_s:.0f} s)",
+                   err=True)
+    times = warmup.warm_up(parts)
+    if not quiet:
+        click.echo(f"solvers compiled in {sum(times.values()):.1f} s", err=True)

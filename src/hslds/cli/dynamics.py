@@ -7,7 +7,15 @@ import sys
 
 import click
 
-from ._app import CliError, Interrupted, main, show_progress, user_errors, warn
+from ._app import (  # noqa: F401 - compile_phase: hslds frf imports it from here
+    CliError,
+    Interrupted,
+    compile_phase,
+    main,
+    show_progress,
+    user_errors,
+    warn,
+)
 from .render import (
     check_writable,
     config_argument,
@@ -66,22 +74,6 @@ def transmissibility_rows(result, freq_cols, statuses=None) -> list:
                                             else statuses)[n])]
         rows.append(tuple(row))
     return rows
-
-
-def compile_phase(parts, quiet: bool) -> None:
-    """Compile the solvers first when they are not yet, announced as a phase of its own
-    (so that no progress bar's ETA includes it)."""
-    from .. import warmup
-
-    state = warmup.compiled_state(parts)
-    if state.ready:
-        return
-    if not quiet:
-        click.echo(f"compiling the solvers (one time, about {state.estimate_s:.0f} s)",
-                   err=True)
-    times = warmup.warm_up(parts)
-    if not quiet:
-        click.echo(f"solvers compiled in {sum(times.values()):.1f} s", err=True)
 
 
 def _complex(v) -> str:

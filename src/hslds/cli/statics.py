@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from ._app import CliError, main, user_errors, warn
+from ._app import CliError, compile_phase, main, user_errors, warn
 from .render import (
     check_writable,
     config_argument,
@@ -175,6 +175,7 @@ def statics(config, roll, pitch, weight, load, fmt, out):
     kwargs = {}
     if cfg.limits is not None:
         kwargs["stroke"] = cfg.limits.stroke  # "no equilibrium within the stroke"
+    compile_phase(("statics",), quiet=False)
     with user_errors(config):
         result = hslds.static_equilibrium(system, load, **kwargs)
     un = system.units  # the labels the system's numbers are in (SI or the paper's)
@@ -262,6 +263,7 @@ def check(config, rules, isolators, fmt, out):
     check_writable(out)
     warn_undeclared_axes(cfg)
     kwargs = {"rules": list(rules)} if rules else {}
+    compile_phase(("statics",), quiet=False)
     with user_errors(config):
         result = hslds.inclination_check(cfg.system, cfg.limits, **kwargs)
     from ..analysis.swing import gravity_load
