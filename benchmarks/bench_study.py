@@ -14,7 +14,8 @@ against local, and 10^5 points of the eccentric paper raft with their peak memor
             (started and warmed once, outside the timing).
     The study's cache of equal Systems is emptied before every study run (here and on
     the workers), so that no run reuses the set-up of an earlier one. Ratios: study / raw
-    time (goal <= 1.25), dask throughput / local study throughput (goal >= 0.8). Every
+    time (goal <= 1.25), dask throughput / local study throughput (goal >= 0.8), each
+    taken within one repeat, reported as min and median over the repeats. Every
     variant's T is checked equal, bit for bit, to the raw call's.
 (2) Scale: 1000 designs x 100 Omega and 10^4 designs x 10 Omega (10^5 points each), each
     run in a fresh process (numba cache warm): the study into a Zarr store, and the raw
@@ -118,8 +119,11 @@ def throughput():
             "dask": dask,
         }
         times = {k: [] for k in variants}
+        names = list(variants)
         for rep in range(REPEATS):
-            for name, fn in variants.items():
+            # interleaved, the order rotated each repeat (no variant always runs first)
+            for name in names[rep % len(names):] + names[:rep % len(names)]:
+                fn = variants[name]
                 t0 = time.perf_counter()
                 T = fn(rep)
                 times[name].append(time.perf_counter() - t0)
@@ -142,14 +146,19 @@ def throughput():
     print(f"    {'variant':8s} {'min [s]':>8s} {'median [s]':>11s} {'points/s (min)':>15s}")
     for k, v in times.items():
         print(f"    {k:8s} {min(v):8.3f} {np.median(v):11.3f} {n_points / min(v):15.0f}")
-    for what, num, den, goal in (("study / raw time", "study", "raw", "(goal <= 1.25)"),
-                                 ("store / raw time", "store", "raw", "(goal <= 1.25)"),
-                                 ("loop / raw time", "loop", "raw", "(the loop it replaced)")):
-        print(f"    {what:24s} min {min(times[num]) / min(times[den]):.3f}, median "
-              f"{np.median(times[num]) / np.median(times[den]):.3f}   {goal}")
-    print(f"    {'dask / local throughput':24s} min "
-          f"{min(times['study']) / min(times['dask']):.3f}, median "
-          f"{np.median(times['study']) / np.median(times['dask']):.3f}   (goal >= 0.80)")
+    # the ratios of each repeat (the variants of one repeat ran back to back), then their
+    # min and median over the repeats
+    def ratios(num, den, invert=False):
+        r = np.array(times[num]) / np.array(times[den])
+        return 1 / r if invert else r
+
+    for what, r, goal in (
+            ("study / raw time", ratios("study", "raw"), "(goal <= 1.25)"),
+            ("store / raw time", ratios("store", "raw"), "(goal <= 1.25)"),
+            ("loop / raw time", ratios("loop", "raw"), "(the loop it replaced)"),
+            ("dask / local throughput", ratios("dask", "study", invert=True),
+             "(goal >= 0.80; local = the study in this process)")):
+        print(f"    {what:24s} min {r.min():.3f}, median {np.median(r):.3f}   {goal}")
 
 
 _SCALE_SCRIPT = """

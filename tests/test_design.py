@@ -517,7 +517,8 @@ def test_stroke_is_the_swing_offset_plus_the_closed_form_vibration_amplitude():
     from hslds.paper import vertical_excitation
 
     band = (1.25, 2.5)
-    s = stroke(band, excitation=vertical_excitation(), points=24, rules="LR", rated_load=1.0)
+    s = stroke(band, excitation=vertical_excitation(), points=24, rules="LR", rated_load=1.0,
+               method="linear")
     sw = swing_deflection("LR", rated_load=1.0)
     # ELS under Eq. (14): every isolator moves with z alone, |Q_z| = f_z / |1 - w^2 + i xi w|
     # (paper units, m = 1, k = 1, c = xi = 0.06; PHYSICS.md §1), largest at the band's
@@ -525,8 +526,51 @@ def test_stroke_is_the_swing_offset_plus_the_closed_form_vibration_amplitude():
     w = np.linspace(*band, 24)
     amp = np.max(0.01 / np.abs(1 - w**2 + 1j * 0.06 * w))
     assert s(l_hat=1.0) == pytest.approx(sw(l_hat=1.0) + amp, rel=1e-12)
+    # the default, the nonlinear peak of the time integration: the ELS is linear (k_nz = 0
+    # at l_hat = 1, PHYSICS.md §1), so its peak is the closed-form amplitude, seen through
+    # the samples of the final window (S per period: at least amp cos(pi / S)) and the
+    # steady-state tolerance (0.01 dB, 0.12 %)
+    nl = stroke(band, excitation=vertical_excitation(), points=24, rules="LR", rated_load=1.0)
+    T = hslds.transmissibility(standard_system(1.0), vertical_excitation(), w,
+                               multistability="off")
+    S = int(np.min(T.run.samples_per_period))
+    dyn = nl(l_hat=1.0) - sw(l_hat=1.0)
+    assert amp * math.cos(math.pi / S) * (1 - 2e-3) <= dyn <= amp * (1 + 2e-3), (dyn, amp, S)
     u = isolator_utilisation(LIMITS, "LR", rated_load=1.0)
     chk = inclination_check(standard_system(0.8), LIMITS, rules="LR", rated_load=1.0)
     assert u(l_hat=0.8) == float(chk.utilisation.max())
     assert inclination_margin(LIMITS, "LR", rated_load=1.0)(l_hat=0.8) == pytest.approx(
         float(chk.utilisation.max()) - 1.0, abs=0)
+
+
+def test_stroke_takes_the_nonlinear_peak_deflection_where_the_linear_amplitude_is_wrong():
+    # near the resonance of a raft towards QZS (l_hat 0.7, Omega 0.4-0.7) the hardening
+    # cubic law limits the amplitude: the linearised amplitude is far from the nonlinear
+    # peak, which is what hslds transmissibility checks against the [limits]
+    from hslds.design import stroke
+    from hslds.paper import eccentric_excitation
+
+    band, n = (0.4, 0.7), 7
+    kw = {"excitation": eccentric_excitation(), "points": n, "rules": "LR",
+          "rated_load": 1.0}
+    nl = stroke(band, protocols=("rest", "sweep-up"), **kw)
+    lin = stroke(band, method="linear", **kw)
+    design = {"l_hat": 0.7, "H_z": 0.0, "D_r": 0.94}
+    system = standard_system(0.7, 0.0, 0.94)
+    chk = inclination_check(system, {"deflection": 10.0}, rules="LR", rated_load=1.0)
+    static_z = np.abs(chk.deflections[:, :, 2]).max(axis=0)
+    w = np.linspace(*band, n)
+    # second route: the peak deflections of direct transmissibility calls, both protocols
+    peak_z = np.max([hslds.transmissibility(system, eccentric_excitation(), w, protocol=p,
+                                            multistability="off").peak_deflection[:, :, 2]
+                     for p in ("rest", "sweep-up")], axis=(0, 1))
+    assert nl(**design) == float((static_z + peak_z).max())
+    # the linear amplitude overestimates it here by more than half the swing offset
+    assert lin(**design) - nl(**design) > 0.5 * static_z.max()
+    # the sweep up reaches the higher branch: more than from rest alone
+    rest = stroke(band, **kw)
+    assert nl(**design) > rest(**design)
+    with pytest.raises(ValueError, match="method"):
+        stroke(band, method="hb", **kw)
+    with pytest.raises(ValueError, match="protocols"):
+        stroke(band, method="linear", protocols=("sweep-up",), **kw)

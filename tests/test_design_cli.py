@@ -40,15 +40,22 @@ rules = "LR"
 [[constraints]]
 type = "inclination-check"
 rules = "LR"
+
+[[constraints]]
+type = "stroke"
+band = [1.25, 2.5]
+points = 6
+rules = "LR"
+at_most = 0.375
 """
 
 
 @pytest.fixture()
 def problem(tmp_path):
     base = (EXAMPLES / "optimize_paper_raft_base.toml").read_text()
-    assert "num = 300" in base
-    # a coarser grid for the report's transmissibility (the example's is 300 points)
-    (tmp_path / "base.toml").write_text(base.replace("num = 300", "num = 30"))
+    assert "num = 126" in base
+    # a coarser grid for the report's transmissibility (the example's is 126 points)
+    (tmp_path / "base.toml").write_text(base.replace("num = 126", "num = 26"))
     p = tmp_path / "opt.toml"
     p.write_text(PROBLEM)
     return p
@@ -72,12 +79,12 @@ def test_optimize_writes_the_report_and_a_config_the_other_commands_read(problem
     assert r2.exit_code == 0 and "PASS" in r2.output, r2.output
     r3 = CliRunner().invoke(main, ["transmissibility", str(out / "chosen.toml"), "--format",
                                    "csv", "--out", str(out / "T.csv")])
-    # it reads the file and writes T; exit 1 when a peak deflection of the time-domain
-    # response exceeds the file's [limits] (the optimizer's stroke constraint is the ELS
-    # closed-form amplitude, which the nonlinear peak can exceed near resonance)
-    assert r3.exit_code in (0, 1) and (out / "T.csv").stat().st_size > 0, r3.output
-    if r3.exit_code == 1:
-        assert "peak deflection exceeds its stroke or allowed deflection" in r3.output
+    # it reads the file, writes T, and the chosen design passes its dynamic stroke check:
+    # the peak deflections of the time-domain response over the operating band are
+    # within the file's [limits] (the problem's stroke constraint takes the same engine's
+    # nonlinear peak deflection, plus the LR swing offset, within the end stops)
+    assert r3.exit_code == 0 and (out / "T.csv").stat().st_size > 0, r3.output
+    assert "peak deflection" not in r3.output and "beyond stroke" not in r3.output, r3.output
     import tomllib
 
     import xarray as xr

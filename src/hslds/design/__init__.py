@@ -16,7 +16,7 @@ a seed and resumable from a state file. The ready-made objectives and constraint
                                     inclinations (full-model statics)
 :func:`isolator_utilisation`        largest utilisation of the isolator limits there
 :func:`inclination_margin`          constraint: the rule set's inclination check passes
-:func:`stroke`                      static swing offset plus vibration amplitude
+:func:`stroke`                      static swing offset plus nonlinear peak vibration
 :func:`natural_frequencies_outside` constraint: no natural frequency inside a band
 :func:`at_most`, :func:`at_least`   any function as a constraint
 ==================================  =====================================================

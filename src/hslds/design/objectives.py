@@ -283,13 +283,11 @@ class BandTransmissibility(DesignFunction):
             return np.asarray(linear_transmissibility(system, exc, self.omega).db)
         if self.method == "hb":  # pragma: no cover - enabled when harmonic balance lands
             return _hb_worst_case(system, exc, self.omega)
-        from ..analysis.forced_response import transmissibility
-
         worst = np.full((self.omega.size, 3), -np.inf)
         for protocol in self.protocols:
-            T = transmissibility(system, exc, self.omega, protocol=protocol,
-                                 multistability="off", **self.time_options)
-            worst = np.maximum(worst, _upper_db(T, self.directions, design, protocol))
+            db, _ = _time_response(self, system, exc, design, self.omega, protocol,
+                                   self.excitation, self.time_options)
+            worst = np.maximum(worst, db)
         return worst
 
     def evaluate(self, system, design):
@@ -301,6 +299,31 @@ class BandTransmissibility(DesignFunction):
                              f"at {_fmt(design)} (the excitation has no force component "
                              "there, or points failed)")
         return float(vals.max() if self.statistic == "max" else vals.mean())
+
+
+def _time_response(fn, system, exc, design, omega, protocol, excitation, time_options):
+    """One protocol's steady-state time integration of a design over ``omega``, shared by
+    the functions that need it (band transmissibility, stroke): ``(T [dB], peak
+    deflection (F, N, 3))``, T at non-periodic points the top of its window spread.
+
+    Cached per design, frequencies, protocol, excitation and options, so that a stroke
+    over the band of a transmissibility objective costs no further integration.
+    """
+    from ..analysis.forced_response import transmissibility
+
+    exc_key = (_excitation_identity(excitation),
+               None if isinstance(excitation, Excitation) else id(excitation))
+    key = ("time response", _maker_key(fn.make_system), _design_key(design),
+           np.asarray(omega, float).tobytes(), protocol, exc_key,
+           repr(sorted((k, repr(v)) for k, v in time_options.items())))
+
+    def run():
+        T = transmissibility(system, exc, omega, protocol=protocol, multistability="off",
+                             **time_options)
+        db = _upper_db(T, _DIRS, design, protocol)
+        return db, np.asarray(T.peak_deflection, dtype=float)
+
+    return _CACHE.get(key, run)
 
 
 def _point_statuses(T) -> list:
@@ -683,58 +706,132 @@ def inclination_margin(limits, rules="LR", rated_load=None, *, heel_axis=None,
 
 
 class Stroke(_Inclination):
-    """Static swing deflection plus the dynamic amplitude over a band; see :func:`stroke`."""
+    """Static swing deflection plus the dynamic peak deflection over a band; see
+    :func:`stroke`."""
 
     @property
     def unit(self):
         return self._unit("length")
 
     def __init__(self, band, excitation, points, rules, rated_load, axes, heel_axis, sequence,
-                 make_system):
+                 make_system, method="time", protocols=("rest",), time_options=None):
         super().__init__(None, rules, rated_load, heel_axis, sequence, make_system)
         self.band = _band(band)
+        if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points < 2:
+            raise ValueError(f"parameter 'points' = {points!r}: must be an integer >= 2")
         self.omega = np.linspace(self.band[0], self.band[1], int(points))
         self.excitation = excitation
         self.axes = _axes(axes)
+        if method not in ("time", "linear"):
+            raise ValueError(f"parameter 'method' = {method!r}: must be 'time' (the peak "
+                             "deflection of the steady-state time integration) or 'linear' "
+                             "(the amplitude of the system linearised at rest)")
+        self.method = method
+        protocols = (protocols,) if isinstance(protocols, str) else tuple(protocols)
+        if not protocols or any(p not in PROTOCOL_NAMES for p in protocols):
+            raise ValueError(f"parameter 'protocols' = {protocols!r}: must be protocols from "
+                             f"{PROTOCOL_NAMES}")
+        self.time_options = dict(time_options or {})
+        if method == "linear" and (protocols != ("rest",) or self.time_options):
+            raise ValueError(f"parameter 'protocols' = {protocols!r} or time-integration "
+                             "options with method 'linear': they apply to method 'time' only")
+        self.protocols = protocols
         self.name = f"stroke u_{''.join(_DIRS[a] for a in self.axes)} ({self.rule_keys})"
 
     def settings(self):
         return {**super().settings(), "band": list(self.band), "points": int(self.omega.size),
                 "excitation": _excitation_identity(self.excitation),
-                "axes": [_DIRS[a] for a in self.axes]}
+                "axes": [_DIRS[a] for a in self.axes], "method": self.method,
+                "protocols": list(self.protocols),
+                "time_options": {k: repr(v) for k, v in sorted(self.time_options.items())}}
 
-    def evaluate(self, system, design):
+    def static(self, design: dict) -> np.ndarray:
+        """Largest static deflection over the rule cases, per isolator and axis (N, 3)."""
         chk = self.check(design)
         if not np.all(chk.converged & chk.stable):
             raise ValueError(f"{self.name}: a rule case has no stable equilibrium at "
                              f"{_fmt(design)}")
-        static = np.abs(chk.deflections[:, :, self.axes]).max(axis=0)  # (N, axes)
+        return np.abs(chk.deflections).max(axis=0)
+
+    def dynamic(self, design: dict) -> np.ndarray:
+        """Largest vibration deflection over the band, per isolator and axis (N, 3): the
+        peak of the steady state (worst over the protocols), or the linear amplitude."""
+        system = self.system(design)
         exc = _excitation(self.excitation, design)
-        lin = system.linearised()
-        Q = lin.frequency_response(exc.amplitude_at(self.omega), self.omega)
-        B = system.arrays[0]
-        dyn = np.abs(np.einsum("naj,fj->fna", B, Q))[:, :, self.axes].max(axis=0)
-        return float((static + dyn).max())
+        if self.method == "linear":
+            lin = system.linearised()
+            Q = lin.frequency_response(exc.amplitude_at(self.omega), self.omega)
+            B = system.arrays[0]
+            return np.abs(np.einsum("naj,fj->fna", B, Q)).max(axis=0)
+        worst = np.zeros((system.n_isolators, 3))
+        for protocol in self.protocols:
+            _, peak = _time_response(self, system, exc, design, self.omega, protocol,
+                                     self.excitation, self.time_options)
+            if not np.all(np.isfinite(peak)):  # pragma: no cover - failed points raise
+                raise ValueError(f"{self.name}: no peak deflection ({protocol}) at "
+                                 f"{_fmt(design)}")
+            worst = np.maximum(worst, peak.max(axis=0))
+        return worst
+
+    def evaluate(self, system, design):
+        total = self.static(design) + self.dynamic(design)
+        return float(total[:, self.axes].max())
 
 
 def stroke(band, *, excitation=None, points: int = 24, rules="LR", rated_load=None,
-           axes="z", heel_axis=None, sequence="roll-pitch", make_system=None) -> Stroke:
+           axes="z", heel_axis=None, sequence="roll-pitch", method: str = "time",
+           protocols=("rest",), make_system=None, **time_options) -> Stroke:
     """Objective: the travel an isolator needs, static swing offset plus vibration.
 
     Per isolator and axis: the largest static deflection over the inclination cases of
-    ``rules`` (full-model statics) plus the largest vibration amplitude over the band
-    (the system linearised at rest, ``|T_i G_i Q(omega)|``), the largest over isolators
-    and ``axes`` [length]. Use ``at_most(stroke(...), allowed)`` as a constraint.
+    ``rules`` (full-model statics, :func:`hslds.inclination_check`) plus the largest
+    peak deflection of the vibration over the band; the value is the largest sum over
+    isolators and ``axes`` [length]. Use ``at_most(stroke(...), allowed)`` as a
+    constraint.
+
+    Parameters
+    ----------
+    band : (low, high)
+        The operating band [the system's angular-frequency unit; Omega for paper units].
+    excitation : Excitation or callable, optional
+        Default the paper's eccentric excitation (Eq. 15).
+    points : int
+        Uniformly spaced frequencies over the band, ends included.
+    rules, rated_load, heel_axis, sequence
+        The inclination cases, as :func:`swing_deflection`.
+    axes : str or sequence
+        Isolator axes that count (default ``"z"``).
+    method : {"time", "linear"}
+        ``"time"`` (default): the peak isolator deflection of the steady-state time
+        integration (``TransmissibilityResult.peak_deflection``, the nonlinear response,
+        the engine ``hslds transmissibility`` checks against the ``[limits]``), the
+        largest over ``protocols``: ``points`` integrations per protocol and design,
+        shared with a :func:`band_transmissibility` of the same band, points, protocols,
+        excitation and options (then free). ``"linear"``: the amplitude of the system
+        linearised at rest, ``|T_i G_i Q(omega)|``: no integration (about 1 ms per
+        design), but away from the linear regime (a QZS raft near its resonance, a jump
+        between branches) it misses the nonlinear peak in either direction.
+    protocols : str or sequence
+        Time integration: the worst case over these starts (``"rest"``, ``"sweep-up"``,
+        ``"sweep-down"``, ``"linear"``); ``"rest"`` (default) is what ``hslds
+        transmissibility`` runs.
+    make_system : callable, optional
+    **time_options
+        Passed to :func:`hslds.transmissibility` (``tol_db=``, ...).
 
     Notes
     -----
-    The vibration amplitude is the linear one: for a QZS raft driven through resonance
-    the nonlinear amplitude differs; check the chosen design with time integration.
+    The dynamic part is the steady state about the level equilibrium added to the
+    largest static offset of the rule cases (PHYSICS.md §2-3); the response about an
+    inclined equilibrium, where the HSLDS law's stiffness differs, is not integrated.
+    The peak is the largest sampled ``|deflection|`` over the final RMS window (at a
+    non-periodic point, that window's).
     """
     from ..paper import eccentric_excitation
 
     exc = eccentric_excitation() if excitation is None else excitation
-    return Stroke(band, exc, points, rules, rated_load, axes, heel_axis, sequence, make_system)
+    return Stroke(band, exc, points, rules, rated_load, axes, heel_axis, sequence, make_system,
+                  method=method, protocols=protocols, time_options=time_options)
 
 
 class FrequenciesOutside(DesignFunction):

@@ -146,7 +146,7 @@ def _function(tab, path, cfg, template, kind):
         "swing-deflection": ("axes",),
         "isolator-utilisation": (),
         "inclination-check": (),
-        "stroke": ("band", "points", "axes"),
+        "stroke": ("band", "points", "axes", "method", "protocols"),
         "modes-outside": ("band", "margin"),
     }[t]
     extra = sorted(set(kw) - set(allowed))
