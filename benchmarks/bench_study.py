@@ -88,7 +88,13 @@ def _study(exc, **kw):
     _forget_systems()
     res = parameter_study(_make, {"l_hat": L_HATS, "H_z": H_ZS}, exc, OMEGA, progress=False,
                           **kw)
+    _ENGINE.setdefault("dask" if "scheduler" in kw else "local", []).append(
+        res.stats["engine_s"] / res.stats["elapsed_s"])
     return res["T_db"].values
+
+
+#: per study run, the engine time (summed over the tasks) over the study's wall time
+_ENGINE: dict = {}
 
 
 def throughput():
@@ -106,6 +112,7 @@ def throughput():
     try:
         ref = _raw(exc)  # warm: compiled code loaded in this process
         _study(exc, scheduler=client)  # warm: each worker loads the compiled engine once
+        _ENGINE.clear()
 
         def dask(k):
             client.run(_forget_systems)
@@ -159,6 +166,13 @@ def throughput():
             ("dask / local throughput", ratios("dask", "study", invert=True),
              "(goal >= 0.80; local = the study in this process)")):
         print(f"    {what:24s} min {r.min():.3f}, median {np.median(r):.3f}   {goal}")
+    # where the Dask run's time goes, whatever the machine's load: the engine's share of
+    # its wall time (tasks summed over the 2 workers: 2.0 would be no overhead at all)
+    e = {k: np.array(v) for k, v in _ENGINE.items()}
+    print(f"    engine time / wall time: local study min {e['local'].min():.3f}, median "
+          f"{np.median(e['local']):.3f} (1.0: no machinery overhead); dask, the tasks "
+          f"summed, min {e['dask'].min():.3f}, median {np.median(e['dask']):.3f} (2.0 with "
+          "2 workers always busy)")
 
 
 _SCALE_SCRIPT = """
@@ -181,6 +195,7 @@ omega = np.linspace(0.05, 3.0, n_w)
 parameter_study(make, {"l_hat": [0.8], "H_z": [1.0]}, exc, omega[:2], progress=False)
 base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 out = {}
+r0 = resource.getrusage(resource.RUSAGE_SELF)
 t0 = time.perf_counter()
 if what == "study":
     res = parameter_study(make, params, exc, omega, store=store, progress=False)
@@ -199,8 +214,10 @@ else:  # the raw batched engine on the same points, in calls of the study's bloc
         T[sl] = np.stack([r.db for r in rs]).reshape(T[sl].shape)
     out = {"points": int(T[..., 0].size), "blocks": len(blocks)}
 wall = time.perf_counter() - t0
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-print(json.dumps({"wall_s": wall, "base_kb": base, "peak_kb": peak, **out}))
+r1 = resource.getrusage(resource.RUSAGE_SELF)
+cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+peak = r1.ru_maxrss
+print(json.dumps({"wall_s": wall, "cpu_s": cpu, "base_kb": base, "peak_kb": peak, **out}))
 """
 
 _CALL_MEMORY = """
@@ -242,7 +259,9 @@ def scale():
             for rep in range(SCALE_REPEATS):
                 for what in runs:
                     store = tmp / f"{what}{rep}_{n_l}x{n_h}x{n_w}.zarr"
-                    runs[what].append(_child(_SCALE_SCRIPT, what, n_l, n_h, n_w, store))
+                    load = os.getloadavg()[0]
+                    runs[what].append({**_child(_SCALE_SCRIPT, what, n_l, n_h, n_w, store),
+                                       "load": (load + os.getloadavg()[0]) / 2})
                     shutil.rmtree(store, ignore_errors=True)
             walls = {k: [r["wall_s"] for r in v] for k, v in runs.items()}
             r = runs["study"][-1]
@@ -255,6 +274,12 @@ def scale():
                   f" points/s); raw engine min {min(walls['raw']):6.1f} s, median "
                   f"{np.median(walls['raw']):6.1f} s; study / raw (min) "
                   f"{min(walls['study']) / min(walls['raw']):.3f}   (goal: wall < 120 s)")
+            cpu = [x["cpu_s"] for x in runs["study"]]
+            load = [x["load"] for x in runs["study"]]
+            print(f"           study CPU time min {min(cpu):6.1f} s (/ 2 cores: "
+                  f"{min(cpu) / 2:.1f} s, the wall time on an idle machine at full "
+                  f"parallel use); machine load average during the study "
+                  f"{min(load):.1f}-{max(load):.1f}")
             print(f"           peak RSS of the study {peak:.0f} MB (before it {base:.0f} MB, "
                   f"+{peak - base:.0f} MB; raw engine {raw_peak:.0f} MB); statuses "
                   f"{r['counts']}")
