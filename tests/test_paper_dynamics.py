@@ -22,9 +22,19 @@ GRID6 = np.linspace(0.05, 3.0, 60)
 COARSE = np.linspace(0.1, 3.0, 16)
 
 
+#: the eccentric QZS raft (Fig. 7, H_z = 1) across its two hysteresis loops, folds near
+#: 0.444, 0.579, 0.621, 0.685 and Neimark-Sacker points near 0.500, 0.622 (docs/harmonic.md)
+GRID7 = np.linspace(0.40, 0.72, 17)
+
+
 @pytest.fixture(scope="module")
 def fig6():
     return dyn.fig06(omega=GRID6)
+
+
+@pytest.fixture(scope="module")
+def fig7_folds():
+    return dyn.fig07(omega=GRID7, H_z=(1.0,))
 
 
 def test_fig06_onsets_match_the_closed_forms(fig6):
@@ -141,7 +151,7 @@ def test_provenance_reads_the_damping_of_the_system():
 
 @pytest.mark.parametrize("n", range(7, 14))
 def test_eccentric_figures_follow_the_contract(n):
-    res = FIGURES[n](omega=COARSE)
+    res = FIGURES[n](omega=COARSE, harmonic_balance=False)
     assert isinstance(res, FigureResult) and res.number == n
     assert isinstance(res.figure, Figure)
     assert len(res.figure.axes) == (2 if n in (10, 11) else 3)
@@ -187,7 +197,7 @@ COARSE_VERDICTS = {
 
 @pytest.mark.parametrize("n", sorted(COARSE_VERDICTS))
 def test_eccentric_figure_verdicts_on_a_coarse_grid(n):
-    claims = {c.id: c for c in FIGURES[n](omega=COARSE).claims}
+    claims = {c.id: c for c in FIGURES[n](omega=COARSE, harmonic_balance=False).claims}
     for cid, verdict in COARSE_VERDICTS[n].items():
         assert claims[cid].verdict == verdict, (cid, claims[cid].ours)
 
@@ -200,7 +210,7 @@ def test_study_claims_follow_the_stored_dataset(tmp_path):
 
     from hslds.paper.figures import FIGURE_SPECS
 
-    res = dyn.fig13(omega=COARSE)
+    res = dyn.fig13(omega=COARSE, harmonic_balance=False)
     with xr.open_dataset(res.save(tmp_path)["nc"], engine="h5netcdf") as back:
         back = back.load()
     claims = FIGURE_SPECS[13].claims(back)
@@ -219,16 +229,15 @@ def test_study_claims_follow_the_stored_dataset(tmp_path):
     assert by["fig13.Dr_little_effect_Tx"].verdict == "not reproduced"
 
 
-def test_envelope_names_the_qzs_sweep_up_excess():
+def test_envelope_names_the_qzs_sweep_up_excess(fig7_folds):
     # issue: the eccentric QZS sweep up peaks well above the from-rest curve
-    w = np.linspace(0.45, 0.7, 11)
-    c = {c.id: c for c in dyn.fig07(omega=w, H_z=(1.0,)).claims}["fig07.protocol_envelope"]
+    c = {c.id: c for c in fig7_folds.claims}["fig07.protocol_envelope"]
     assert c.verdict == "failed" and "sweep up" in c.ours
     assert float(c.difference.split()[1]) > 5.0  # "max +14.8 dB"
 
 
 def test_non_paper_parameters_are_labelled_extrapolated():
-    res = dyn.fig07(omega=COARSE, l_hat=0.7)
+    res = dyn.fig07(omega=COARSE, l_hat=0.7, harmonic_balance=False)
     ids = {c.id for c in res.claims}
     assert "fig07.secondary_peaks" not in ids
     c = next(c for c in res.claims if c.id == "fig07.secondary_peaks.extrapolated")
@@ -350,7 +359,7 @@ def test_onset_recomputes_both_bracket_ends_with_the_refinement_solver():
 
 def test_fig07_marks_non_periodic_points():
     w = np.array([0.3, 0.45, 0.55, 0.58, 0.9, 2.0])
-    res = dyn.fig07(omega=w)
+    res = dyn.fig07(omega=w, harmonic_balance=False)
     assert int(res.data["periodic"].sel(protocol="rest", curve=1.0).sum()) < w.size
     ax = res.figure.axes[0]
     hollow = [ln for ln in ax.get_lines() if ln.get_marker() == "o"
@@ -363,10 +372,10 @@ def test_fig10_and_fig11_claims():
     # Fig. 10: no effect of l_hat at H_z = 0 (exact: x, y decouple); Fig. 11: the QZS
     # secondary peaks are superharmonic (3 Omega, 5 Omega, ...), not subharmonic; ELS
     # T_x has one merged peak, T_y two (PHYSICS.md §3)
-    c10 = {c.id: c for c in dyn.fig10(omega=COARSE).claims}
+    c10 = {c.id: c for c in dyn.fig10(omega=COARSE, harmonic_balance=False).claims}
     assert c10["fig10.no_effect_of_l"].verdict == "passed"  # an identity: a check
     assert c10["fig10.no_effect_of_l"].kind == "consistency check"
-    c11 = {c.id: c for c in dyn.fig11().claims}
+    c11 = {c.id: c for c in dyn.fig11(harmonic_balance=False).claims}
     assert c11["fig11.qzs_secondary_peaks"].verdict == "reproduced"
     # superharmonic with a closed period-1 map at every peak, k Omega at the x/y modes:
     # the paper's "subharmonic" differs for PHYSICS.md §3's reason
@@ -398,3 +407,112 @@ def test_default_grid_resolves_the_superharmonics():
 def test_bad_figure_arguments(call, name):
     with pytest.raises(ValueError, match=f"'{name}'"):
         call()
+
+
+# ---------------------------------------------------------------- harmonic balance overlays
+def _hb_claims(res):
+    return {c.id: c for c in res.claims if ".hb_" in c.id}
+
+
+def test_fig06_sweep_jumps_sit_at_the_hb_folds(fig6):
+    # two independent methods: the sweeps of time integration (each point from the
+    # previous one's state) jump between the grid points that bracket the folds the
+    # continuation locates (the vertical QZS raft: 0.447 and 0.312, docs/harmonic.md)
+    d = fig6.data
+    assert d["hb_status"].sel(l_hat=0.667).item() in ("converged", "completed")
+    kinds = list(d["hb_bifurcation_kind"].sel(l_hat=0.667).values)
+    folds = d["hb_bifurcation_omega"].sel(l_hat=0.667).values[
+        np.array(kinds) == "fold"]
+    c = _hb_claims(fig6)
+    for p, fold in (("sweep-up", 0.447), ("sweep-down", 0.312)):
+        claim = c[f"fig06.hb_jumps_at_folds.{p}"]
+        assert claim.kind == "consistency check" and claim.verdict == "passed", claim.ours
+        assert "inside the step" in claim.ours and claim.tolerance and claim.fails_if
+        assert np.min(np.abs(folds - fold)) < 2e-3
+    # the ELS and the nearly linear rafts: stable everywhere, no fold
+    for lv in (0.8, 0.9, 1.0):
+        assert np.all(d["hb_stable"].sel(l_hat=lv).values != 0)
+        assert "fold" not in list(d["hb_bifurcation_kind"].sel(l_hat=lv).values)
+    assert c["fig06.hb_nonperiodic_windows"].verdict == "passed"
+
+
+def test_hb_checks_on_the_eccentric_qzs_raft(fig7_folds):
+    d = fig7_folds.data
+    assert d["hb_T"].dims == ("curve", "hb_point", "direction")
+    assert d["hb_T"].attrs["units"] == "dB"
+    c = _hb_claims(fig7_folds)
+    for p in ("sweep-up", "sweep-down"):
+        claim = c[f"fig07.hb_jumps_at_folds.{p}"]
+        # both loops: two jumps per sweep, each bracketing its fold
+        assert claim.verdict == "passed" and claim.ours.count("inside the step") == 2, \
+            claim.ours
+    npc = c["fig07.hb_nonperiodic_windows"]
+    assert npc.verdict == "passed", npc.ours
+    # between the Neimark-Sacker points the branch has no stable orbit there, and where a
+    # stable orbit coexists with a non-periodic point, time integration started on it
+    # stays on it (checked in the compute step: np_verify_*)
+    assert "no stable HB orbit" in npc.ours and "stays on it" in npc.ours
+    rows = d["np_n_stable"].values > 0
+    assert np.any(rows) and np.any(d["np_n_stable"].values == 0)
+    assert np.all(d["np_verify_periodic"].values[rows] >= 0)
+    # the overlay: TI points as dots, the branch stable solid and unstable dashed
+    ax = fig7_folds.figure.axes[2]
+    styles = {ln.get_linestyle() for ln in ax.get_lines() if len(ln.get_xdata()) > 1}
+    assert {"-", "--"} <= styles
+    assert any(ln.get_marker() == "s" for ln in ax.get_lines())  # folds marked
+
+
+def test_hb_claims_follow_the_stored_dataset(fig7_folds, tmp_path):
+    # from a stored .nc: the same verdicts; a fold moved away from the jumps, a stable
+    # orbit that time integration leaves, HB not computed: each flips its check
+    import xarray as xr
+
+    from hslds.paper.figures import FIGURE_SPECS
+
+    with xr.open_dataset(fig7_folds.save(tmp_path)["nc"], engine="h5netcdf") as back:
+        back = back.load()
+    again = _hb_claims(FIGURE_SPECS[7].from_dataset(back))
+    assert {k: v.verdict for k, v in again.items()} == {
+        k: v.verdict for k, v in _hb_claims(fig7_folds).items()}
+    bad = back.copy(deep=True)
+    kinds = bad["hb_bifurcation_kind"].values[0]
+    w = bad["hb_bifurcation_omega"].values
+    w[0, kinds == "fold"] = 0.405  # every fold far below the sweep-up jumps (0.56-0.70)
+    bad["hb_bifurcation_omega"].values[:] = w
+    c = _hb_claims(FIGURE_SPECS[7].from_dataset(bad))
+    assert c["fig07.hb_jumps_at_folds.sweep-up"].verdict == "failed"
+    assert "spacings" in c["fig07.hb_jumps_at_folds.sweep-up"].ours
+    bad = back.copy(deep=True)
+    r = int(np.flatnonzero((bad["np_n_stable"].values > 0)
+                           & (bad["np_hb_mu"].values < 0.9))[0])
+    bad["np_verify_T"].values[r] += 3.0  # time integration drifts off the stable orbit
+    c = _hb_claims(FIGURE_SPECS[7].from_dataset(bad))
+    assert c["fig07.hb_nonperiodic_windows"].verdict == "failed"
+    assert "NOT CONSISTENT" in c["fig07.hb_nonperiodic_windows"].ours
+    bad = back.copy(deep=True)
+    bad["hb_status"] = ("curve", np.array(["not computed"]))
+    bad["hb_message"] = ("curve", np.array(["RuntimeError: no convergence"]))
+    c = _hb_claims(FIGURE_SPECS[7].from_dataset(bad))
+    assert all(v.verdict == "not computed" for v in c.values())
+    assert "no convergence" in c["fig07.hb_jumps_at_folds.sweep-up"].ours
+    assert isinstance(FIGURE_SPECS[7].draw(bad), Figure)
+
+
+def test_hb_failure_is_reported_not_dropped(monkeypatch):
+    # a continuation that raises: the figure is still made, its HB variables say "not
+    # computed" with the reason, and the checks say so (verdict "not computed")
+    import hslds.analysis.frf as frf
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("corrector did not converge at the first point")
+
+    monkeypatch.setattr(frf, "harmonic_balance", broken)
+    dyn.clear_cache()
+    res = dyn.fig07(omega=np.array([0.5, 0.56, 0.6]), H_z=(1.0,))
+    dyn.clear_cache()
+    assert res.data["hb_status"].values.tolist() == ["not computed"]
+    assert "corrector did not converge" in str(res.data["hb_message"].values[0])
+    c = _hb_claims(res)
+    assert c["fig07.hb_nonperiodic_windows"].verdict == "not computed"
+    assert "HB not computed" in c["fig07.hb_nonperiodic_windows"].ours
+    assert c["fig07.hb_jumps_at_folds.sweep-up"].verdict == "not computed"

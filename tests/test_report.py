@@ -286,3 +286,22 @@ def test_wide_figures_take_the_full_width_and_statements_are_listed_once(tmp_pat
     listed = sections["fig06"].split("<ul>", 1)[1].split("</ul>", 1)[0]
     assert listed.count("<li>") == 1 and "One statement" in listed
     assert sections["fig06"].count("sweep-up") == 1  # both claims still in the table
+
+
+def test_a_check_that_could_not_be_run_says_not_computed(tmp_path):
+    # e.g. harmonic balance did not converge for a figure's case: the check is listed with
+    # its reason and tallied as "not computed", neither passed nor failed
+    res = fake_figure(6)
+    res.claims.append(Claim("fig06.hb_jumps_at_folds.sweep-up", "Jumps sit at HB folds",
+                            paper="(PHYSICS.md §4)", ours="QZS: HB not computed (RuntimeError: "
+                            "no convergence)", verdict="not computed",
+                            kind="consistency check", tolerance="one grid spacing",
+                            fails_if="a jump off every fold", setting="harmonic balance"))
+    text = build_report(tmp_path, [res], run_metadata()).read_text(encoding="utf-8")
+    summary = text.split('id="summary"', 1)[1].split('id="reading"', 1)[0]
+    assert "Consistency checks (2, not counted)" in summary
+    assert re.search(r'<span class="badge none">not computed</span><b>1</b>', summary)
+    assert re.search(r'<span class="badge ok">passed</span><b>1</b>', summary)
+    assert "HB not computed (RuntimeError: no convergence)" in text
+    with pytest.raises(ValueError, match="verdict"):
+        Claim("x", "s", "p", "o", verdict="not computed")  # a paper claim cannot

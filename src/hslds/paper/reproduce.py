@@ -366,18 +366,17 @@ def _compile_before_fork(order):
     """Load (compiling if needed) the solvers' serial code in the parent before forking.
 
     Forked workers inherit it instead of each compiling the same numba kernels at the same
-    time. Only serial code runs here (a one-point sweep, one static solve): the parent must
-    not start a numba parallel region before it forks.
+    time. Only serial code runs here (one static solve): the parent must not start a numba
+    parallel region before it forks (GNU OpenMP aborts a forked child), and every
+    transmissibility runs the engine's parallel driver, so the dynamic figures' workers
+    load their kernels from the disk cache themselves (seconds).
     """
     import numpy as np
 
-    from ..analysis.forced_response import transmissibility
     from ..solvers.statics import static_equilibrium
-    from .raft import eccentric_excitation, standard_system
+    from .raft import standard_system
 
     raft = standard_system(0.9)
-    if any(n >= 6 for n in order):
-        transmissibility(raft, eccentric_excitation(), [1.0], protocol="sweep-up")
     if any(n <= 5 for n in order):
         static_equilibrium(raft, np.array([0.01, 0.0, 0.01, 0.0, 0.0, 0.0]))
 

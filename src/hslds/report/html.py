@@ -27,7 +27,7 @@ PAPER = ("B. Li, C. Shuai, J. Ma, \u201cMechanical characteristics analysis of h
          "Scientific Reports 14 (2024) 8212")
 
 _BADGE_CLASS = {"reproduced": "ok", "differs": "differs", "not reproduced": "bad",
-                "passed": "ok", "failed": "bad"}
+                "passed": "ok", "failed": "bad", "not computed": "none"}
 
 #: what each verdict means (printed in the report)
 VERDICT_MEANING = {
@@ -42,6 +42,9 @@ VERDICT_MEANING = {
               "equations, tight reference integrator, computed modes, model validity) holds "
               "within its tolerance",
     "failed": "that check does not hold; the claim says where and by how much",
+    "not computed": "the check's second method could not be run in this run (e.g. harmonic "
+                    "balance did not converge for the figure's cases); the claim gives the "
+                    "reason",
 }
 
 #: symbols and terms used in the figures and claims

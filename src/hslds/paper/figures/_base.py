@@ -51,8 +51,9 @@ __all__ = ["Claim", "FigureResult", "PaperFigure", "VERDICTS", "CHECK_VERDICTS",
 
 #: verdicts of a paper claim
 VERDICTS = ("reproduced", "differs", "not reproduced")
-#: verdicts of a consistency check
-CHECK_VERDICTS = ("passed", "failed")
+#: verdicts of a consistency check ("not computed": the check's second method could not be
+#: run for this figure, e.g. harmonic balance did not converge; the claim says why)
+CHECK_VERDICTS = ("passed", "failed", "not computed")
 #: the two kinds of claims
 KINDS = ("paper claim", "consistency check")
 

@@ -36,8 +36,9 @@ from ...analysis.onset import onset_frequency as _onset_frequency
 from ...model import hslds_coefficients
 from ...plotting import style_context
 from ...results import PROTOCOLS as _PROTOCOLS
-from ...solvers.timeint import DormandPrince, ScipyReference, SteadyStateSettings
+from ...solvers.timeint import ScipyReference, SteadyStateSettings
 from ..raft import eccentric_excitation, standard_system, vertical_excitation
+from . import _hb
 from ._base import Claim, FigureResult, PaperFigure, decoded_attrs
 
 __all__ = ["fig06", "fig07", "fig08", "fig09", "fig10", "fig11", "fig12", "fig13",
@@ -144,8 +145,9 @@ _CACHE_MAX = 160
 
 
 def clear_cache():
-    """Forget the transmissibility curves memoised between figure functions."""
+    """Forget the transmissibility curves and HB branches memoised between figures."""
     _CACHE.clear()
+    _hb.clear_hb_cache()
 
 
 def _key(l_hat, H_z, D_r, exc, omega, protocol, solver, settings):
@@ -193,14 +195,10 @@ def _settings(tol_db, settings):
     return SteadyStateSettings(tol_db=tol_db)
 
 
-#: the figures' default solver: a uniform tolerance during the transient (the relaxed
-#: transient tolerance of DormandPrince() can send a trajectory into another basin of
-#: attraction near a jump: issue "The right steady state where the raft is bistable")
-FIGURE_SOLVER = DormandPrince(relax_transient=False)
-
-
 def _solver(solver):
-    return FIGURE_SOLVER if solver is None else solver
+    """The figures integrate with the library's default solver (``solver=None``: the one
+    :func:`hslds.transmissibility` picks, attractor-safe by issue 10), so they follow it."""
+    return solver
 
 
 def _grid(omega):
@@ -319,7 +317,7 @@ def _provenance(results, protocol, solver, settings, params):
     return {
         "parameters": params,
         "protocol": protocol,
-        "solver": solver.describe(),
+        "solver": (solver if solver is not None else results[0].solver).describe(),
         "tol_db": settings.tol_db,
         "samples_per_period": settings.samples_per_period,
         "max_windows": settings.max_windows,
@@ -365,14 +363,21 @@ def _l_label(lv):
     return f"{kind}{LHAT} = {lv:g}"
 
 
-def _panel(ax, curves, labels, d, title, ylabel=None):
+def _panel(ax, curves, labels, d, title, ylabel=None, ds=None, curve_dim="curve"):
+    """Curves of time integration along direction d; with the Dataset's HB branches
+    (``ds``) the time-integration points are dots and each curve's branch is overlaid
+    (stable solid, unstable dashed, bifurcations marked)."""
     handles = []
-    for res, lab in zip(curves, labels, strict=True):
+    for k, (res, lab) in enumerate(zip(curves, labels, strict=True)):
         order = np.argsort(res.omega)
         w = res.omega[order]
         y = res.db[order, d]
-        (line,) = ax.plot(w, y, label=lab)
+        hb = (ds is not None and "hb_status" in ds
+              and str(ds["hb_status"].values[k]) != "not computed")
+        (line,) = ax.plot(w, y, ".", ms=3.0, label=lab) if hb else ax.plot(w, y, label=lab)
         handles.append(line)
+        if hb:
+            _hb.draw_branch(ax, ds, curve_dim, k, d, line.get_color())
         bad = ~res.periodic[order] & np.isfinite(y)
         if np.any(bad):
             sp = np.nan_to_num(res.spread[order, d][bad])
@@ -589,11 +594,38 @@ def _model_text(attrs, excitation):
             f"integration, {sv.get('solver', '?')} rtol={sv.get('rtol', '-')}")
 
 
+def _add_hb(ds, cases, excitation, curve_dim, solver, settings, on=True):
+    """The Dataset with each case's HB branch (``hb_*``) and the rows of the
+    non-periodic check (``np_*``) added (:mod:`._hb`); unchanged if ``on`` is False."""
+    import xarray as xr
+
+    if not on:
+        return ds
+    at = _hb.nonperiodic_omegas(ds, curve_dim)
+    branches = _hb.hb_branches(cases, excitation, ds["omega"].values, at=at)
+    new = _hb.hb_vars(branches, curve_dim)
+    new.update(_hb.verify_rows(ds, branches, cases, excitation, curve_dim, solver,
+                               settings))
+    ds = ds.assign({k: xr.Variable(dims, arr, attrs) for k, (dims, arr, attrs)
+                    in new.items()})
+    ds.attrs["harmonic_balance"] = {
+        "method": "hslds.harmonic_balance: " + _hb.HB_RANGE_NOTE + "; harmonics per point "
+                  f"for T to {_hb.HB_TOL_DB:g} dB (at most {_hb.HB_MAX_HARMONICS}); "
+                  "Floquet multipliers from the monodromy matrix; folds, branch points, "
+                  "period doubling, Neimark-Sacker located; landing exactly on every "
+                  "non-periodic grid frequency",
+        "omega_range": [float(ds["omega"].values.max()), float(ds["omega"].values.min())],
+        "elapsed_s": float(np.nansum(ds["hb_elapsed"].values)),
+        "not_computed": int(np.sum(ds["hb_status"].values == "not computed")),
+    }
+    return ds
+
+
 # ------------------------------------------------------------------ Fig. 6
 def compute_fig06(l_hat=L_VALUES, *, protocol="rest", onset_protocols=ONSET_PROTOCOLS,
                   omega=None, solver=None, tol_db=0.01, settings=None,
                   refinement_solver=None, verify=(L_QZS,), reference_solver=None,
-                  verify_offset=ONSET_VERIFY_OFFSET):
+                  verify_offset=ONSET_VERIFY_OFFSET, harmonic_balance=True):
     """Paper Fig. 6 data: T_z under vertical excitation (Eq. 14) and the onsets.
 
     Parameters
@@ -616,6 +648,9 @@ def compute_fig06(l_hat=L_VALUES, *, protocol="rest", onset_protocols=ONSET_PROT
         Compression factors whose onsets are checked against ``reference_solver``
         (default DOP853 rtol 1e-10) at onset -+ ``verify_offset`` from the same initial
         states.
+    harmonic_balance : bool
+        Also continue each case's branch by harmonic balance (``hb_*`` variables, drawn
+        over the time-integration points; :mod:`hslds.paper.figures._hb`).
 
     Returns
     -------
@@ -723,7 +758,8 @@ def compute_fig06(l_hat=L_VALUES, *, protocol="rest", onset_protocols=ONSET_PROT
         attrs=attrs)
     ds["onset_percent"] = (("protocol", "l_hat"), _onset_percent(ds),
                            {"units": "%", "long_name": "(Omega_4 - Omega_i) / Omega_4"})
-    return ds
+    return _add_hb(ds, [(lv, 1.0, 0.5) for lv in ls], "vertical", "l_hat", solver, settings,
+                   harmonic_balance)
 
 
 def _onset_percent(ds):
@@ -753,21 +789,24 @@ def draw_fig06(ds):
         ax, side = fig.subplots(1, 2, gridspec_kw={"width_ratios": [3.0, 1.15]})
         side.axis("off")
         curves = _fig06_curves(ds, protocol)
-        handles = _panel(ax, curves, [_l_label(lv) for lv in ls], 2, "", "T_z [dB]")
+        handles = _panel(ax, curves, [_l_label(lv) for lv in ls], 2, "", "T_z [dB]",
+                         ds=ds, curve_dim="l_hat")
         for b, h in enumerate(handles):
             if np.isfinite(onsets[a0, b]):
-                ax.plot([onsets[a0, b]], [0.0], "v", color=h.get_color(), ms=5,
+                ax.plot([onsets[a0, b]], [0.0], "X", color=h.get_color(), ms=5,
                         label="_nolegend_")
         if L_QZS in ls:
-            styles = {"sweep-up": "--", "sweep-down": ":", "rest": "-."}
+            # the sweeps as open triangles pointing the sweep's way: they sit on the HB
+            # branch's stable parts up to its folds
+            styles = {"sweep-up": ">", "sweep-down": "<", "rest": "s"}
             b = ls.index(L_QZS)
             for p in protos:
                 if p == protocol:
                     continue
                 c = _curve_view(ds, p, b, coord="l_hat")
                 o = np.argsort(c.omega)
-                handles += ax.plot(c.omega[o], c.db[o, 2], styles.get(p, "--"),
-                                   color=handles[b].get_color(), lw=0.8,
+                handles += ax.plot(c.omega[o], c.db[o, 2], styles.get(p, "s"), mfc="none",
+                                   ms=3.5, mew=0.7, color=handles[b].get_color(),
                                    label=f"{LHAT} = {L_QZS:g}, {_PROTO_WORDS[p]}")
         txt = ["onset Ω_i, (Ω_4-Ω_i)/Ω_4", f"{_PROTO_WORDS[protocol]} [paper]:"]
         for b, lv in enumerate(ls[:-1]):
@@ -780,10 +819,13 @@ def draw_fig06(ds):
             txt.append("QZS (jump) by protocol:")
             txt += [f"{_PROTO_WORDS[p]}: Ω={onsets[a, b]:.4f}, {percent[a, b]:.1f}%"
                     for a, p in enumerate(protos)]
-        onset_marker = Line2D([], [], marker="v", ls="none", color="0.3", ms=5,
+        onset_marker = Line2D([], [], marker="X", ls="none", color="0.3", ms=5,
                               label="onset (T_z = 0 dB)")
         side.legend(handles=handles + [onset_marker], loc="upper left", fontsize=7,
                     frameon=False)
+        hb_h, hb_l = _hb.hb_legend_handles(ds)
+        if hb_h:
+            ax.legend(hb_h, hb_l, loc="lower left", fontsize=7, frameon=False)
         side.text(0.0, 0.0, "\n".join(txt), transform=side.transAxes, ha="left",
                   va="bottom", fontsize=7, bbox={"fc": "white", "ec": "0.8", "lw": 0.5})
         ax.set_title(f"Fig. 6: T_z, vertical excitation (Eq. 14), {_PROTO_WORDS[protocol]}",
@@ -983,6 +1025,11 @@ def claims_fig06(ds):
                  "grows monotonically as l_hat decreases",
         model=model, setting=_PROTO_WORDS[protos[a]], paper_conditions=protos[a] == "rest",
         protocol=_proto_text(protos[a], attrs, w)))
+    # --- harmonic balance against time integration (consistency checks)
+    labels = [_l_label(lv).replace(LHAT, "l_hat") for lv in ls]
+    ptxt = _proto_text("rest", attrs, w)
+    claims += _hb.jump_claims(ds, 6, "l_hat", labels, model, ptxt)
+    claims += _hb.nonperiodic_claim(ds, 6, "l_hat", labels, model, ptxt)
     return claims
 
 
@@ -1016,7 +1063,7 @@ _STUDY = {7: ("H_z", L_QZS), 8: ("H_z", 0.8), 9: ("H_z", 0.9), 10: ("l_hat", Non
 
 
 def compute_study(number, cases, *, protocol="rest", protocols=PROTOCOLS, omega=None,
-                  solver=None, tol_db=0.01, settings=None):
+                  solver=None, tol_db=0.01, settings=None, harmonic_balance=True):
     """Data of one parameter study of Figs. 7-13 (eccentric excitation, Eq. 15).
 
     Parameters
@@ -1031,12 +1078,16 @@ def compute_study(number, cases, *, protocol="rest", protocols=PROTOCOLS, omega=
         Further protocols computed for the envelope (rest, sweep up, sweep down).
     omega, solver, tol_db, settings :
         As for :func:`hslds.transmissibility`.
+    harmonic_balance : bool
+        Also continue each case's branch by harmonic balance (``hb_*``, ``np_*``).
 
     Returns
     -------
     xarray.Dataset
         ``T`` (protocol, curve, omega, direction) with its evidence, ``mode_frequency``
-        (curve, mode) and ``mode_energy`` (curve, dof, mode) of each system at rest.
+        (curve, mode) and ``mode_energy`` (curve, dof, mode) of each system at rest; the
+        HB branch of each case (``hb_omega``, ``hb_T``, ``hb_stable``, bifurcations) and
+        the non-periodic check's rows (``np_*``).
     """
     import xarray as xr
 
@@ -1069,7 +1120,7 @@ def compute_study(number, cases, *, protocol="rest", protocols=PROTOCOLS, omega=
     notes = _nonperiodic_note(drawn, labels)
     if notes:
         attrs["non_periodic"] = "; ".join(notes)
-    return xr.Dataset(
+    ds = xr.Dataset(
         {**shaped,
          "mode_frequency": (("curve", "mode"), freq,
                             {"units": "1", "long_name": "undamped natural frequency at rest "
@@ -1084,6 +1135,7 @@ def compute_study(number, cases, *, protocol="rest", protocols=PROTOCOLS, omega=
                 "omega": ("omega", w, {"units": "1", "long_name": "Omega = omega/omega_n"}),
                 "direction": list(_DIRS), "mode": np.arange(1, 7), "dof": list(_DOFS)},
         attrs=attrs)
+    return _add_hb(ds, cases, "eccentric", "curve", solver, settings, harmonic_balance)
 
 
 def _labels(ds):
@@ -1138,7 +1190,7 @@ def draw_study(ds):
         any_env = False
         for i, ax in enumerate(axes):
             d = _DIRS.index(dirs[i])
-            handles = _panel(ax, curves, labels, d, f"({'abc'[i]}) T_{dirs[i]}")
+            handles = _panel(ax, curves, labels, d, f"({'abc'[i]}) T_{dirs[i]}", ds=ds)
             if ds.sizes["protocol"] > 1:
                 for k, h in enumerate(handles):
                     lo, hi, _ = _envelope(ds, k, d)
@@ -1156,7 +1208,8 @@ def draw_study(ds):
             hs.append(Patch(color="0.5", alpha=0.35, lw=0))
             ls_.append("range over " + ", ".join(_PROTO_WORDS[str(p)]
                                                  for p in ds["protocol"].values))
-        axes[0].legend(hs, ls_, fontsize=7)
+        hb_h, hb_l = _hb.hb_legend_handles(ds)
+        axes[0].legend(hs + hb_h, ls_ + hb_l, fontsize=7)
         fig.suptitle(f"Fig. {attrs['figure']}: {_study_title(ds)}, eccentric excitation "
                      f"(Eq. 15), curves {_PROTO_WORDS[protocol]}", fontsize=9)
     return fig
@@ -1570,6 +1623,9 @@ def claims_study(ds):
                                                                       ptxt, claims)
     if ds.sizes["protocol"] > 1:
         claims.append(_envelope_claim(ds, number, model, ptxt))
+    labels = [lab.replace(LHAT, "l_hat") for lab in _labels(ds)]
+    claims += _hb.jump_claims(ds, number, "curve", labels, model, ptxt)
+    claims += _hb.nonperiodic_claim(ds, number, "curve", labels, model, ptxt)
     return claims
 
 
@@ -1579,13 +1635,16 @@ _SPECS = {n: PaperFigure(n, _CAPTIONS[n], compute_study, draw_study, claims_stud
 FIGURE_SPECS = {6: FIG06, **_SPECS}
 
 
-def _run_study(number, cases, protocol, protocols, omega, solver, tol_db, settings):
+def _run_study(number, cases, protocol, protocols, omega, solver, tol_db, settings,
+               harmonic_balance=True):
     return _SPECS[number](number=number, cases=cases, protocol=protocol, protocols=protocols,
-                          omega=omega, solver=solver, tol_db=tol_db, settings=settings)
+                          omega=omega, solver=solver, tol_db=tol_db, settings=settings,
+                          harmonic_balance=harmonic_balance)
 
 
 def fig07(H_z=DEFAULT_H_Z, *, l_hat=L_QZS, D_r=0.5, protocol="rest", protocols=PROTOCOLS,
-          omega=None, solver=None, tol_db=0.01, settings=None) -> FigureResult:
+          omega=None, solver=None, tol_db=0.01, settings=None,
+          harmonic_balance=True) -> FigureResult:
     """Paper Fig. 7: T_x, T_y, T_z for several H_z, QZS (l_hat = 0.667), eccentric Eq. 15.
 
     Curves ``protocol`` (from rest, as the paper); ``protocols`` are also computed for the
@@ -1593,52 +1652,58 @@ def fig07(H_z=DEFAULT_H_Z, *, l_hat=L_QZS, D_r=0.5, protocol="rest", protocols=P
     """
     hz = _as_tuple("H_z", H_z)
     return _run_study(7, [(l_hat, h, D_r) for h in hz], protocol, protocols, omega, solver,
-                      tol_db, settings)
+                      tol_db, settings, harmonic_balance)
 
 
 def fig08(H_z=DEFAULT_H_Z, *, l_hat=0.8, D_r=0.5, protocol="rest", protocols=PROTOCOLS,
-          omega=None, solver=None, tol_db=0.01, settings=None) -> FigureResult:
+          omega=None, solver=None, tol_db=0.01, settings=None,
+          harmonic_balance=True) -> FigureResult:
     """Paper Fig. 8: as Fig. 7 with l_hat = 0.8."""
     hz = _as_tuple("H_z", H_z)
     return _run_study(8, [(l_hat, h, D_r) for h in hz], protocol, protocols, omega, solver,
-                      tol_db, settings)
+                      tol_db, settings, harmonic_balance)
 
 
 def fig09(H_z=DEFAULT_H_Z, *, l_hat=0.9, D_r=0.5, protocol="rest", protocols=PROTOCOLS,
-          omega=None, solver=None, tol_db=0.01, settings=None) -> FigureResult:
+          omega=None, solver=None, tol_db=0.01, settings=None,
+          harmonic_balance=True) -> FigureResult:
     """Paper Fig. 9: as Fig. 7 with l_hat = 0.9."""
     hz = _as_tuple("H_z", H_z)
     return _run_study(9, [(l_hat, h, D_r) for h in hz], protocol, protocols, omega, solver,
-                      tol_db, settings)
+                      tol_db, settings, harmonic_balance)
 
 
 def fig10(l_hat=L_VALUES, *, H_z=0.0, D_r=0.5, protocol="rest", protocols=PROTOCOLS,
-          omega=None, solver=None, tol_db=0.01, settings=None) -> FigureResult:
+          omega=None, solver=None, tol_db=0.01, settings=None,
+          harmonic_balance=True) -> FigureResult:
     """Paper Fig. 10: T_x, T_y for several l_hat at H_z = 0 (eccentric, Eq. 15)."""
     ls = _as_tuple("l_hat", l_hat)
     return _run_study(10, [(lv, H_z, D_r) for lv in ls], protocol, protocols, omega, solver,
-                      tol_db, settings)
+                      tol_db, settings, harmonic_balance)
 
 
 def fig11(l_hat=L_VALUES, *, H_z=1.0, D_r=0.5, protocol="rest", protocols=PROTOCOLS,
-          omega=None, solver=None, tol_db=0.01, settings=None) -> FigureResult:
+          omega=None, solver=None, tol_db=0.01, settings=None,
+          harmonic_balance=True) -> FigureResult:
     """Paper Fig. 11: T_x, T_y for several l_hat at H_z = 1 (eccentric, Eq. 15)."""
     ls = _as_tuple("l_hat", l_hat)
     return _run_study(11, [(lv, H_z, D_r) for lv in ls], protocol, protocols, omega, solver,
-                      tol_db, settings)
+                      tol_db, settings, harmonic_balance)
 
 
 def fig12(D_r=DEFAULT_D_R, *, l_hat=L_QZS, H_z=1.0, protocol="rest", protocols=PROTOCOLS,
-          omega=None, solver=None, tol_db=0.01, settings=None) -> FigureResult:
+          omega=None, solver=None, tol_db=0.01, settings=None,
+          harmonic_balance=True) -> FigureResult:
     """Paper Fig. 12: T_x, T_y, T_z for several D_r, QZS (l_hat = 0.667), H_z = 1."""
     drs = _as_tuple("D_r", D_r)
     return _run_study(12, [(l_hat, H_z, dr) for dr in drs], protocol, protocols, omega,
-                      solver, tol_db, settings)
+                      solver, tol_db, settings, harmonic_balance)
 
 
 def fig13(D_r=DEFAULT_D_R, *, l_hat=0.8, H_z=1.0, protocol="rest", protocols=PROTOCOLS,
-          omega=None, solver=None, tol_db=0.01, settings=None) -> FigureResult:
+          omega=None, solver=None, tol_db=0.01, settings=None,
+          harmonic_balance=True) -> FigureResult:
     """Paper Fig. 13: as Fig. 12 with l_hat = 0.8."""
     drs = _as_tuple("D_r", D_r)
     return _run_study(13, [(l_hat, H_z, dr) for dr in drs], protocol, protocols, omega,
-                      solver, tol_db, settings)
+                      solver, tol_db, settings, harmonic_balance)
