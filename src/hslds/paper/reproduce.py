@@ -573,6 +573,21 @@ def _warm_up_phase(order, jobs, emit) -> float:
 
 
 def _run_parallel(order, out_dir: Path, jobs: int, settle):
+    from .figures import _hb
+
+    # the workers share the HB branches of equal cases through this directory (removed
+    # with the other temporaries)
+    shared = out_dir / f"{_TMP_PREFIX}-hb-shared"
+    shared.mkdir(exist_ok=True)
+    previous, _hb.SHARED_DIR = _hb.SHARED_DIR, str(shared)
+    try:
+        _run_pool(order, out_dir, jobs, settle)
+    finally:
+        _hb.SHARED_DIR = previous
+        shutil.rmtree(shared, ignore_errors=True)
+
+
+def _run_pool(order, out_dir: Path, jobs: int, settle):
     import multiprocessing
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 

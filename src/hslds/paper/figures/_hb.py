@@ -57,11 +57,47 @@ _KIND_MARKERS = {"fold": "s", "branch point": "x", "period-doubling": "D",
 _PROTO_WORDS = {"rest": "from rest", "sweep-up": "sweep up", "sweep-down": "sweep down"}
 
 _HB_CACHE: dict = {}
+#: a directory shared by the worker processes of one ``hslds reproduce`` run (set by the
+#: runner before it forks, None otherwise): a branch computed by one worker is read by the
+#: others (Figs. 7, 11, 12 share the QZS raft at H_z = 1, D_r = 0.5, and so on)
+SHARED_DIR = None
 
 
 def clear_hb_cache():
     """Forget the HB branches memoised between figure functions."""
     _HB_CACHE.clear()
+
+
+def _shared(key, compute):
+    """``compute()`` once per key across the processes sharing :data:`SHARED_DIR`: the
+    first takes the key's ``flock`` and writes the pickled result, the others wait for
+    the lock and read it (each process holds one lock at a time: no deadlock)."""
+    import fcntl
+    import hashlib
+    import os
+    import pickle
+    from pathlib import Path
+
+    if SHARED_DIR is None:
+        return compute()
+    d = Path(SHARED_DIR)
+    name = hashlib.sha256(repr(key).encode()).hexdigest()[:32]
+    path, lock = d / f"{name}.pkl", d / f"{name}.lock"
+    fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        if path.exists():
+            try:
+                return pickle.loads(path.read_bytes())  # written by a sibling worker
+            except (OSError, pickle.PickleError, EOFError, AttributeError):
+                pass
+        res = compute()
+        tmp = path.with_name(f"{path.name}.{os.getpid()}.part")
+        tmp.write_bytes(pickle.dumps(res))
+        tmp.replace(path)
+        return res
+    finally:
+        os.close(fd)
 
 
 def _excitation(name):
@@ -83,15 +119,19 @@ def hb_branches(cases, excitation: str, omega, at=None):
         pts = tuple(sorted({float(v) for v in (at[k] if at is not None else ())}))
         key = (float(lv), float(h), float(dr), excitation, hi, lo, pts)
         if key not in _HB_CACHE:
-            try:
-                res = harmonic_balance(standard_system(l_hat=lv, H_z=h, D_r=dr),
-                                       _excitation(excitation), (hi, lo), at=pts or None,
-                                       tol_db=HB_TOL_DB, max_harmonics=HB_MAX_HARMONICS)
-                if res.omega.size == 0:
-                    res = f"no point computed ({res.status}: {res.message})"
-            except Exception as exc:  # noqa: BLE001 - reported as "not computed"
-                res = f"{type(exc).__name__}: {exc}"
-            _HB_CACHE[key] = res
+            def compute(lv=lv, h=h, dr=dr, pts=pts):
+                try:
+                    res = harmonic_balance(standard_system(l_hat=lv, H_z=h, D_r=dr),
+                                           _excitation(excitation), (hi, lo),
+                                           at=pts or None, tol_db=HB_TOL_DB,
+                                           max_harmonics=HB_MAX_HARMONICS)
+                    if res.omega.size == 0:
+                        res = f"no point computed ({res.status}: {res.message})"
+                except Exception as exc:  # noqa: BLE001 - reported as "not computed"
+                    res = f"{type(exc).__name__}: {exc}"
+                return res
+
+            _HB_CACHE[key] = _shared(key, compute)
         out.append(_HB_CACHE[key])
     return out
 

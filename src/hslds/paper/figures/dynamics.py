@@ -1209,7 +1209,8 @@ def draw_study(ds):
             ls_.append("range over " + ", ".join(_PROTO_WORDS[str(p)]
                                                  for p in ds["protocol"].values))
         hb_h, hb_l = _hb.hb_legend_handles(ds)
-        axes[0].legend(hs + hb_h, ls_ + hb_l, fontsize=7)
+        # upper right: above the isolation range, clear of the resonances and loops
+        axes[0].legend(hs + hb_h, ls_ + hb_l, fontsize=7, loc="upper right")
         fig.suptitle(f"Fig. {attrs['figure']}: {_study_title(ds)}, eccentric excitation "
                      f"(Eq. 15), curves {_PROTO_WORDS[protocol]}", fontsize=9)
     return fig
