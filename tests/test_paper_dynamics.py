@@ -516,3 +516,27 @@ def test_hb_failure_is_reported_not_dropped(monkeypatch):
     assert c["fig07.hb_nonperiodic_windows"].verdict == "not computed"
     assert "HB not computed" in c["fig07.hb_nonperiodic_windows"].ours
     assert c["fig07.hb_jumps_at_folds.sweep-up"].verdict == "not computed"
+
+
+
+def test_hb_branches_are_shared_between_processes(tmp_path, monkeypatch):
+    # the reproduce workers compute each case's branch once: another process with the
+    # same SHARED_DIR reads the first one's pickle instead of continuing again
+    import subprocess
+    import sys
+
+    from hslds.paper.figures import _hb
+
+    monkeypatch.setattr(_hb, "SHARED_DIR", str(tmp_path))
+    calls = []
+    key = (0.667, 1.0, 0.5, "eccentric", 3.0, 0.05, (0.5,))
+    first = _hb._shared(key, lambda: calls.append(1) or {"branch": [1.0, 2.0]})
+    code = ("import sys; from hslds.paper.figures import _hb; _hb.SHARED_DIR = sys.argv[1]\n"
+            "def never():\n    raise AssertionError('recomputed')\n"
+            f"print(_hb._shared({key!r}, never))")
+    out = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == repr(first) and calls == [1]
+    monkeypatch.setattr(_hb, "SHARED_DIR", None)
+    assert _hb._shared(key, lambda: "recomputed") == "recomputed"  # no directory: no sharing
