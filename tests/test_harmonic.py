@@ -168,6 +168,40 @@ def test_time_integration_agrees_at_periodic_points():
         assert np.nanmax(np.abs(hb.db[i[0]] - ti.db[n])) <= 0.01, (a, hb.db[i[0]], ti.db[n])
 
 
+def _reference_shooting(system, excitation, omega, y0, rtol=1e-11, atol=1e-13, iters=25):
+    """Independent reference of hslds.shooting: Newton on the period map with the
+    variational equations integrated alongside by scipy's DOP853 (Python right-hand
+    side on the System's restoring force and tangent stiffness). Returns (state,
+    monodromy, residual)."""
+    from scipy.integrate import solve_ivp
+
+    Minv = np.linalg.inv(system.mass_matrix)
+    C = np.asarray(system.damping_matrix, dtype=float)
+    A = excitation.amplitude_at(omega).reshape(6)
+    T = 2 * np.pi / omega
+
+    def rhs(t, s):
+        q, qd = s[:6], s[6:12]
+        F = (A * np.exp(1j * omega * t)).real
+        Ja = np.zeros((12, 12))
+        Ja[:6, 6:] = np.eye(6)
+        Ja[6:, :6] = -Minv @ system.tangent_stiffness(q)
+        Ja[6:, 6:] = -Minv @ C
+        return np.concatenate([qd, Minv @ (F - system.restoring_force(q, qd)),
+                               (Ja @ s[12:].reshape(12, 12)).ravel()])
+
+    y = np.asarray(y0, dtype=float).copy()
+    for _ in range(iters):
+        end = solve_ivp(rhs, (0.0, T), np.concatenate([y, np.eye(12).ravel()]),
+                        method="DOP853", rtol=rtol, atol=atol).y[:, -1]
+        g, mono = end[:12] - y, end[12:].reshape(12, 12)
+        res = np.linalg.norm(g) / np.linalg.norm(y)
+        if res <= 1e-10:
+            return y, mono, res
+        y = y + np.linalg.solve(mono - np.eye(12), -g)
+    raise AssertionError("reference shooting did not converge")
+
+
 @pytest.mark.parametrize("method", ["monodromy", "hill"])
 def test_floquet_multipliers_match_shooting(method):
     raft = standard_system(0.667)
@@ -209,6 +243,63 @@ def test_neimark_sacker_is_located_where_shooting_multipliers_cross_the_unit_cir
         assert sh.status == "converged"
         assert (np.max(np.abs(sh.multipliers)) > 1.0) == unstable
         assert hb.stable[i[0]] == (not unstable)
+
+
+def test_compiled_shooting_equals_the_solve_ivp_reference_on_an_unstable_orbit():
+    """The compiled shooting (flow and its internal-differentiation Jacobian) against the
+    scipy DOP853 variational reference, from the same HB start, on the unstable middle
+    orbit of the vertical QZS raft at Omega = 0.4 (|mu| up to 2.2: a saddle, which time
+    integration cannot reach)."""
+    raft = standard_system(0.667)
+    exc = vertical_excitation()
+    hb = hslds.harmonic_balance(raft, exc, (0.3, 0.5), at=[0.4])
+    i = [j for j in hb.points_at(0.4) if not hb.stable[j]][0]
+    y0 = hb.initial_state(i)
+    sh = hslds.shooting(raft, exc, 0.4, y0)
+    assert sh.success and sh.status == "converged", sh.message
+    assert sh.residual < 1e-11  # refined to round-off of the rtol 1e-12 flow
+    y_ref, mono_ref, _ = _reference_shooting(raft, exc, 0.4, y0)
+    # two integrators at rtol 1e-11/1e-12: the orbits agree to ~1e-9, the monodromy
+    # (central differences, eps 1e-5, vs variational equations) to ~1e-8
+    assert np.linalg.norm(sh.state - y_ref) < 1e-8 * np.linalg.norm(y_ref)
+    assert np.max(np.abs(sh.monodromy - mono_ref)) < 1e-6 * np.max(np.abs(mono_ref))
+    mu_ref = np.linalg.eigvals(mono_ref)
+    assert np.allclose(np.sort(np.abs(sh.multipliers)), np.sort(np.abs(mu_ref)), rtol=1e-7)
+    assert not sh.stable
+
+
+def test_shooting_from_rest_finds_the_attractor_and_its_multipliers():
+    """From rest (far from the orbit: the damped Newton) to the stable orbit that HB
+    gives at Omega = 1.5 on the eccentric l_hat = 0.9 raft; multipliers equal the HB
+    orbit's monodromy (RK4, 0.2 rad per step) to 1e-4."""
+    raft = standard_system(0.9)
+    exc = eccentric_excitation()
+    sh = hslds.shooting(raft, exc, 1.5, np.zeros(12))
+    assert sh.status == "converged" and sh.residual < 1e-11, sh.message
+    hb = hslds.harmonic_balance(raft, exc, (1.45, 1.55), at=[1.5])
+    i = hb.points_at(1.5)
+    assert i.size == 1 and hb.stable[i[0]] and sh.stable
+    # HB truncation: T converged to 0.01 dB, the state to ~1e-3 of its amplitude
+    y_hb = hb.initial_state(i[0])
+    assert np.linalg.norm(sh.state - y_hb) < 2e-3 * np.linalg.norm(sh.state)
+    assert np.max(np.abs(np.sort(np.abs(sh.multipliers))
+                        - np.sort(np.abs(hb.multipliers[i[0]])))) < 1e-4
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(omega=0.0), "omega"),
+    (dict(y0=np.zeros(5)), "y0"),
+    (dict(periods=0), "periods"),
+    (dict(rtol=1e-3), "rtol"),
+    (dict(method="RK45"), "method"),
+    (dict(max_iter=0), "max_iter"),
+])
+def test_shooting_bad_input_names_the_parameter(kw, match):
+    args = dict(omega=1.0, y0=None)
+    args.update(kw)
+    with pytest.raises(ValueError, match=match):
+        hslds.shooting(standard_system(0.8), vertical_excitation(), args.pop("omega"),
+                       args.pop("y0"), **args)
 
 
 def test_parameter_continuation_in_amplitude_and_in_l_hat():

@@ -2,14 +2,15 @@
 
 ``shooting(system, excitation, omega, y0)`` refines a periodic orbit of paper Eq. (1)
 from any state ``y0 = (q, q')`` to round-off: Newton on ``Phi_T(y) - y = 0`` with the
-Jacobian ``Phi_T'(y) - I`` from the variational equations integrated alongside, whose
-final value is the monodromy matrix; its eigenvalues are the Floquet multipliers. It is
-the independent reference of the harmonic-balance stability (Hill's method).
+Jacobian ``Phi_T'(y) - I``, whose first factor at the orbit is the monodromy matrix; its
+eigenvalues are the Floquet multipliers. It is the independent reference of the
+harmonic-balance stability (the monodromy along the HB orbit, or Hill's method).
 
-The integration uses :func:`scipy.integrate.solve_ivp` (DOP853, tight tolerances) on the
-System's compiled restoring force and tangent stiffness (the model kernels: no second
-force law). A compiled flow map of the time integrator can replace it without changing
-this interface.
+The period map and its Jacobian are the compiled time integrator's flow
+(:func:`hslds.solvers.timeint.flow_jacobian`: the Dormand-Prince engine of the steady
+state, the model kernel as right-hand side, the Jacobian by central differences of 24
+perturbed starts replaying the base trajectory's steps, all in parallel): no second
+force law and no Python in the integration loop.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validation import as_real_array, check_positive
+from .._validation import as_real_array, check_in_range, check_positive
 from ..model import Excitation, System
 from ..results import Result
 
@@ -105,8 +106,8 @@ class ShootingResult(Result):
 
 
 def shooting(system: System, excitation: Excitation, omega: float, y0=None, *,
-             periods: int = 1, tol: float = 1e-10, max_iter: int = 25, rtol: float = 1e-11,
-             atol: float = 1e-13, static_force=None) -> ShootingResult:
+             periods: int = 1, tol: float = 1e-10, max_iter: int = 25, rtol: float = 1e-12,
+             method: str = "DormandPrince") -> ShootingResult:
     """Refine a periodic orbit from ``y0`` by Newton shooting; monodromy and multipliers.
 
     Parameters
@@ -116,30 +117,44 @@ def shooting(system: System, excitation: Excitation, omega: float, y0=None, *,
     omega : float
         Excitation frequency [rad/time unit].
     y0 : array_like (12,), optional
-        Starting state ``(q, q')`` at ``t = 0``; default the linearised steady state.
+        Starting state ``(q, q')`` at ``t = 0`` (phase zero of ``Re(A e^{i Omega t})``),
+        e.g. ``HarmonicBalanceResult.initial_state(i)``; default the linearised steady
+        state.
     periods : int
         Number of excitation periods of the orbit (2 for a period-doubled orbit).
     tol : float
-        Newton tolerance on ``|Phi_T(y) - y| / max(|y|, scale)``.
+        Newton tolerance on ``|Phi_T(y) - y| / |y|``.
     max_iter : int
-    rtol, atol : float
-        Tolerances of the DOP853 integration.
-    static_force : array_like (6,), optional
-        Constant generalized force.
+        Largest number of period maps with their Jacobian (Newton iterations, and the
+        halved steps of the damping).
+    rtol : float
+        Relative tolerance of the compiled Dormand-Prince flow (its error norm, see
+        :func:`hslds.solvers.timeint.flow`).
+    method : {"DormandPrince", "Tsit5"}
+        The flow's integrator.
 
     Returns
     -------
     ShootingResult
-        ``status`` "converged", or "iteration limit" / "diverged" (the last state and
-        its monodromy are still returned).
+        ``status`` "converged", or "iteration limit" / "diverged" / "stalled" (the last
+        state and its monodromy are still returned).
+
+    Raises
+    ------
+    ValueError
+        Bad input, before any integration.
 
     Notes
     -----
-    Paper Eq. (1): ``M q'' + R(q, q') = F(t)``; variational equations
-    ``d(dy)/dt = [[0, I], [-M^-1 K(q), -M^-1 C]] dy`` with ``K`` the exact tangent
-    stiffness of the laws and ``C`` the damping matrix.
+    Paper Eq. (1): ``M q'' + R(q, q') = F(t)``. The Newton step solves
+    ``(Phi_T'(y) - I) dy = -(Phi_T(y) - y)``; it is halved (at most four times) while
+    the residual does not decrease, so that a start away from the orbit still
+    converges to it. At the converged state ``Phi_T'(y)`` is the monodromy matrix
+    (variational equations ``d(dy)/dt = [[0, I], [-M^-1 K(q), -M^-1 C]] dy`` with the
+    laws' exact tangent stiffness ``K``), here by internal numerical differentiation of
+    the compiled flow (central differences, error ~1e-10 relative).
     """
-    from scipy.integrate import solve_ivp
+    from .timeint import flow_jacobian
 
     if not isinstance(system, System):
         raise ValueError(f"parameter 'system' = {system!r}: must be a hslds.System")
@@ -150,11 +165,13 @@ def shooting(system: System, excitation: Excitation, omega: float, y0=None, *,
     if isinstance(periods, bool) or not isinstance(periods, (int, np.integer)) or periods < 1:
         raise ValueError(f"parameter 'periods' = {periods!r}: must be a positive integer")
     tol = check_positive("tol", tol)
-    fs = np.zeros(6) if static_force is None else as_real_array("static_force",
-                                                               static_force, (6,))
-    M = np.asarray(system.mass_matrix, dtype=float)
-    Minv = np.linalg.inv(M)
-    C = np.asarray(system.damping_matrix, dtype=float)
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) \
+            or max_iter < 1:
+        raise ValueError(f"parameter 'max_iter' = {max_iter!r}: must be a positive integer")
+    check_in_range("rtol", rtol, 1e-14, 1e-6)
+    if method not in ("DormandPrince", "Tsit5"):
+        raise ValueError(f"parameter 'method' = {method!r}: must be 'DormandPrince' or "
+                         "'Tsit5'")
     A = excitation.amplitude_at(omega).reshape(6)
     if y0 is None:
         Q = system.linearised().frequency_response(A, omega)[0]
@@ -162,49 +179,61 @@ def shooting(system: System, excitation: Excitation, omega: float, y0=None, *,
     else:
         y = as_real_array("y0", y0, (12,)).copy()
     T = periods * 2 * math.pi / omega
+    eye = np.eye(12)
 
-    def rhs(t, s):
-        q, qd = s[:6], s[6:12]
-        F = (A * np.exp(1j * omega * t)).real + fs
-        R = system.restoring_force(q, qd)
-        K = system.tangent_stiffness(q)
-        Phi = s[12:].reshape(12, 12)
-        Ja = np.zeros((12, 12))
-        Ja[:6, 6:] = np.eye(6)
-        Ja[6:, :6] = -Minv @ K
-        Ja[6:, 6:] = -Minv @ C
-        return np.concatenate([qd, Minv @ (F - R), (Ja @ Phi).reshape(-1)])
+    def period_map(x):
+        end, jac, base = flow_jacobian(system, excitation, omega, x, T, rtol=rtol,
+                                       central=True, method=method)
+        ok = base.success and np.all(np.isfinite(end)) and np.all(np.isfinite(jac))
+        # the base trajectory's right-hand-side evaluations (its 24 replays add theirs)
+        return end[0], jac[0], int(base.nfev.sum()), bool(ok)
 
     t0 = time.perf_counter()
     nfev = 0
-    status, res, mono = "iteration limit", math.inf, np.eye(12)
+    status = "iteration limit"
+    mono = eye.copy()
+    res = math.inf
+    it = evals = 0
     scale = 1e-12  # |y| floor of the relative residual
-    it = 0
-    while it < max_iter:
-        it += 1
-        sol = solve_ivp(rhs, (0.0, T), np.concatenate([y, np.eye(12).reshape(-1)]),
-                        method="DOP853", rtol=rtol, atol=atol)
-        nfev += sol.nfev
-        if not sol.success or not np.all(np.isfinite(sol.y[:, -1])):
+    end, mono, n, ok = period_map(y)
+    evals, nfev = 1, n
+    while True:
+        if not ok:
             status = "diverged"
             break
-        end = sol.y[:, -1]
-        g = end[:12] - y
-        mono = end[12:].reshape(12, 12)
+        g = end - y
         res = float(np.linalg.norm(g) / max(np.linalg.norm(y), scale))
         if res <= tol:
             status = "converged"
             break
+        if evals >= max_iter:
+            break
         try:
-            dy = np.linalg.solve(mono - np.eye(12), -g)
+            dy = np.linalg.solve(mono - eye, -g)
         except np.linalg.LinAlgError:
             status = "stalled"
             break
-        y = y + dy
+        it += 1
+        lam = 1.0
+        while True:
+            y_try = y + lam * dy
+            end_t, mono_t, n, ok_t = period_map(y_try)
+            evals += 1
+            nfev += n
+            res_t = (float(np.linalg.norm(end_t - y_try) / max(np.linalg.norm(y_try), scale))
+                     if ok_t else math.inf)
+            # damped Newton: accept a decrease, or the full step when halving is done
+            if res_t < res or lam <= 1.0 / 16 or evals >= max_iter:
+                break
+            lam *= 0.5
+        y, end, mono, ok = y_try, end_t, mono_t, ok_t
     mult = np.linalg.eigvals(mono)
     mult = mult[np.argsort(-np.abs(mult))]
-    msg = (f"shooting at Omega = {omega:.6g}: {status} after {it} Newton iteration(s), "
-           f"residual {res:.2e}; max |multiplier| {np.max(np.abs(mult)):.6f}")
-    return ShootingResult(y.copy(), omega, T, mono, mult, res, it, status, msg, (),
-                          {"newton_iterations": it, "rhs_evaluations": int(nfev),
+    msg = (f"shooting at Omega = {omega:.6g}: {status} after {it} Newton iteration(s) "
+           f"({evals} period maps), residual {res:.2e}; max |multiplier| "
+           f"{np.max(np.abs(mult)):.6f}")
+    warns = () if status == "converged" else (msg,)
+    return ShootingResult(y.copy(), omega, T, mono, mult, res, it, status, msg, warns,
+                          {"newton_iterations": it, "period_maps": evals,
+                           "base_rhs_evaluations": int(nfev),
                            "elapsed_s": time.perf_counter() - t0})
