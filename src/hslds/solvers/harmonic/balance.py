@@ -75,6 +75,10 @@ class HarmonicBasis:
             D[2 * kk - 1, 2 * kk] = kk
             D[2 * kk, 2 * kk - 1] = -kk
         self.D = D
+        # cos, sin of m theta_n for m = 0..2H: the DFT of the tangent stiffness samples
+        m = np.arange(2 * self.H + 1)
+        self.CT = np.ascontiguousarray(np.cos(np.outer(m, theta)))
+        self.ST = np.ascontiguousarray(np.sin(np.outer(m, theta)))
 
     @property
     def size(self) -> int:
@@ -159,39 +163,41 @@ class HarmonicProblem:
 
     def restoring_samples(self, Z, omega: float, basis: HarmonicBasis):
         """Restoring force ``R(q, q')`` (n_t, 6) at the samples (model kernels)."""
-        q, qd = self.samples(Z, omega, basis)
-        out = np.empty_like(q)
-        _aft.forces_at_samples(q, qd, *self._arrays, out)
+        out = np.empty((basis.n_t, 6))
+        _aft.restoring_at_samples(np.ascontiguousarray(Z, dtype=float), float(omega),
+                                  basis.E, *self._arrays, out)
         return out
 
     def _linear_part(self, Z, omega, basis):
         k2 = (basis.order.astype(float) ** 2)[:, None]
         return -(omega**2) * k2 * (Z @ self.M.T)
 
+    def _balance(self, Z, omega, basis, A):
+        """The compiled residual (and Jacobian into ``A`` unless it is None)."""
+        H = basis.H
+        R = np.empty((2 * H + 1, 6))
+        jac = A is not None
+        dF = self.forcing_derivative(omega, H) if jac else _NO_DF
+        ok = _aft.balance(np.ascontiguousarray(Z, dtype=float), float(omega), basis.E,
+                          basis.P, basis.CT, basis.ST, *self._arrays, self.M, self.C,
+                          self.forcing(omega, H), dF, R, _NO_A if A is None else A, jac)
+        return R, bool(ok)
+
     def residual(self, Z, omega: float, basis: HarmonicBasis):
         """Balance residual (2H+1, 6)."""
-        f = self.restoring_samples(Z, omega, basis)
-        return (self._linear_part(Z, omega, basis) + basis.P @ f
-                - self.forcing(omega, basis.H))
+        return self._balance(Z, omega, basis, None)[0]
+
+    def bordered_into(self, Z, omega: float, basis: HarmonicBasis, A):
+        """Residual (2H+1, 6); ``A[:n, :n] = dR/dZ`` and ``A[:n, n] = dR/dOmega`` written
+        into A ((n+1, n+1) or larger, any memory order). Returns (R, all finite)."""
+        return self._balance(Z, omega, basis, A)
 
     def residual_jacobian(self, Z, omega: float, basis: HarmonicBasis):
         """Residual (2H+1, 6), Jacobian dR/dZ (n, n) and dR/dOmega (n,), n = 6(2H+1)."""
-        q, qd = self.samples(Z, omega, basis)
-        f = np.empty_like(q)
-        K = np.empty((q.shape[0], 6, 6))
-        _aft.forces_and_tangents_at_samples(q, qd, *self._arrays, f, K)
-        R = self._linear_part(Z, omega, basis) + basis.P @ f - self.forcing(omega, basis.H)
         n = 6 * basis.size
-        J = np.empty((n, n))
-        Kf = np.fft.fft(K, axis=0) / basis.n_t
-        _aft.assemble_tangent_jacobian(Kf, basis.H, J)
-        _aft.add_linear_blocks(J, self.M, self.C, float(omega), basis.H)
-        # dR/dOmega: mass term 2 Omega, damping through q' = Omega dq/dtheta
-        dZ = basis.derivative(Z)
-        k2 = (basis.order.astype(float) ** 2)[:, None]
-        dR = (-2.0 * omega * k2 * (Z @ self.M.T) + dZ @ self.C.T
-              - self.forcing_derivative(omega, basis.H))
-        return R, J, dR.reshape(-1)
+        A = np.empty((n + 1, n + 1), order="F")
+        R, _ = self._balance(Z, omega, basis, A)
+        return R, A[:n, :n], A[:n, n].copy()
 
     def linear_jacobian(self, omega: float, basis: HarmonicBasis):
         """The Z-independent part of the Jacobian: ``-Omega^2 k^2 M + Omega D (x) C``."""
@@ -261,6 +267,8 @@ class HarmonicProblem:
 
 
 _FINE = {}
+_NO_A = np.empty((0, 0), order="F")
+_NO_DF = np.empty((0, 6))
 
 
 def fine_basis(H: int) -> HarmonicBasis:

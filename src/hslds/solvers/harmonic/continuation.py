@@ -51,6 +51,15 @@ class Family:
         """R (2H+1, 6), dR/dZ (n, n), dR/dp (n,)."""
         raise NotImplementedError  # pragma: no cover - interface
 
+    def bordered_into(self, Z, p, basis, A):
+        """R (2H+1, 6) and whether all is finite; ``A[:n, :n] = dR/dZ``, ``A[:n, n] =
+        dR/dp`` written into A (the bordered matrix of the corrector)."""
+        n = 6 * basis.size
+        R, J, dR = self.residual_jacobian(Z, p, basis)
+        A[:n, :n] = J
+        A[:n, n] = dR
+        return R, bool(np.all(np.isfinite(A[:n])))
+
 
 class OmegaFamily(Family):
     """Continuation in the excitation frequency: ``p = Omega``."""
@@ -68,6 +77,9 @@ class OmegaFamily(Family):
 
     def residual_jacobian(self, Z, p, basis):
         return self._problem.residual_jacobian(Z, p, basis)
+
+    def bordered_into(self, Z, p, basis, A):
+        return self._problem.bordered_into(Z, p, basis, A)
 
 
 class ParameterFamily(Family):
@@ -105,6 +117,35 @@ class ParameterFamily(Family):
             dR = ((self.residual(Z, p + h, basis) - self.residual(Z, p - h, basis))
                   / (2 * h)).reshape(-1)
         return R, J, dR
+
+    def bordered_into(self, Z, p, basis, A):
+        n = 6 * basis.size
+        R, ok = self.problem(p).bordered_into(Z, self._omega, basis, A)
+        if self._exact_dp is not None:
+            A[:n, n] = self._exact_dp(self, Z, p, basis)
+        else:
+            h = 1e-6 * max(1.0, abs(p))
+            A[:n, n] = ((self.residual(Z, p + h, basis) - self.residual(Z, p - h, basis))
+                        / (2 * h)).reshape(-1)
+        return R, ok and bool(np.all(np.isfinite(A[:n, n])))
+
+
+def _lu_factor(A):
+    """LU of the Fortran-ordered square A in place (LAPACK getrf, no wrapper checks):
+    ``((lu, piv), ok)``, ok False for an exactly singular or non-finite factor."""
+    lu, piv, info = _GETRF(A, overwrite_a=True)
+    d = np.diagonal(lu)
+    return (lu, piv), bool(info == 0 and np.all(np.isfinite(d)))
+
+
+def _lu_solve(lu_piv, b):
+    """Solution of ``A x = b`` from :func:`_lu_factor`'s factors (LAPACK getrs)."""
+    x, _ = _GETRS(lu_piv[0], lu_piv[1], b)
+    return x
+
+
+_GETRF, _GETRS = scipy.linalg.lapack.get_lapack_funcs(("getrf", "getrs"),
+                                                       (np.empty((1, 1)),))
 
 
 # ====================================================================== records
@@ -194,6 +235,16 @@ class ContinuationSettings:
     chord: bool = False
     #: step control without chord iterations: the Newton iterations aimed at
     target_iterations: int = 4
+    #: predictor of the corrector's first iterate: "tangent" (Euler) or "quadratic"
+    #: (tangent plus the curvature of the last step; the same hyperplane, so the same
+    #: point, in fewer Newton iterations)
+    predictor: str = "quadratic"
+    #: harmonic check at fixed p where the scaled tangent's p-component is at least this
+    #: (on the tangent's normal hyperplane nearer folds)
+    fixed_p_min_tangent: float = 0.1
+    #: step control: the tangent's turn per step aimed at, as a fraction of max_angle_deg
+    #: (None: no angle target, rejections only)
+    target_angle: float | None = 0.8
     max_step: float | None = None  # largest |dp| per step (default range/40)
     initial_step: float | None = None
     min_step: float = 1e-9
@@ -228,6 +279,7 @@ class _State:
     iterations: int = 0
     lu: tuple | None = None  # (LU of the bordered Jacobian at this point, its last row)
     floquet: tuple | None = None  # (multipliers, exponents) of this orbit, once computed
+    db: np.ndarray | None = None  # its transmissibility (3,), once computed
 
 
 DEBUG = False
@@ -262,6 +314,7 @@ class _Engine:
         self.quiet_points = 0
         self.status = "converged"
         self.note = ""
+        self.trace = []
 
     # ---------------------------------------------------------------- helpers
     def basis(self, H):
@@ -322,22 +375,25 @@ class _Engine:
     # ---------------------------------------------------------------- arclength corrector
     def _bordered(self, Z, p, H, row):
         """Residual and the LU of ``[[dR/dZ, dR/dp], [row]]`` at (Z, p)."""
-        R, J, dR = self.rj(Z, p, H)
-        n = J.shape[0]
-        A = np.empty((n + 1, n + 1))
-        A[:n, :n] = J
-        A[:n, n] = dR
-        A[n] = row
-        if not np.all(np.isfinite(A)):
+        self.stats["jacobians"] += 1
+        n = row.size - 1
+        A = np.empty((n + 1, n + 1), order="F")
+        R, ok = self.f.bordered_into(Z, p, self.basis(H), A)
+        if not ok:
             raise _Failed("non-finite Jacobian")
-        lu = scipy.linalg.lu_factor(A, overwrite_a=True, check_finite=False)
-        if not np.all(np.isfinite(lu[0])) or np.min(np.abs(np.diag(lu[0]))) == 0.0:
+        A[n] = row
+        lu, ok = _lu_factor(A)
+        if not ok:
             raise _Failed("singular extended Jacobian")
         self.stats["factorizations"] += 1
         return R, (lu, row)
 
-    def corrector(self, st: _State, sigma: float, H=None):
+    def corrector(self, st: _State, sigma: float, H=None, curvature=None):
         """Solve R = 0 on the hyperplane ``<row, y - (y_st + sigma t)> = 0`` (scaled).
+
+        ``curvature`` (scaled, n + 1): the Newton iteration starts from
+        ``y_st + sigma t + sigma^2 curvature`` (second-order predictor) instead of the
+        tangent's point; the hyperplane, hence the solution, is the same.
 
         ``settings.chord``: chord iterations on the bordered Jacobian factorised at st
         (its ``lu``, whose last row, the hyperplane's normal, is st's own tangent or the
@@ -354,8 +410,12 @@ class _Engine:
         t = st.t
         Zp = st.Z + sigma * (t[:-1] / w[:-1]).reshape(st.Z.shape)
         pp = st.p + sigma * t[-1] / w[-1]
-        Z, p = Zp.copy(), pp
         y_pred = np.concatenate([Zp.reshape(-1), [pp]])
+        if curvature is not None and curvature.size == n + 1:
+            y0 = y_pred + sigma * sigma * curvature / w
+            Z, p = y0[:-1].reshape(st.Z.shape), float(y0[-1])
+        else:
+            Z, p = Zp.copy(), pp
         fn = self.fnorm(p, H)
         chord = self.s.chord
         if chord and st.lu is not None and st.lu[0][0].shape[0] == n + 1:
@@ -376,14 +436,14 @@ class _Engine:
             if not np.all(np.isfinite(rhs)):
                 raise _Failed("non-finite residual")
             r = float(np.linalg.norm(R))
-            d = scipy.linalg.lu_solve(lu, rhs, check_finite=False)
+            d = _lu_solve(lu, rhs)
             dn = float(np.linalg.norm(d * w))
             if stale and dn > 0.5 * d_last and refreshes < 3:
                 # slow contraction: refactorise at the current iterate, same step
                 R, (lu, row) = self._bordered(Z, p, H, row)
                 refreshes += 1
                 self.last_contraction = 1.0
-                d = scipy.linalg.lu_solve(lu, rhs, check_finite=False)
+                d = _lu_solve(lu, rhs)
                 dn = float(np.linalg.norm(d * w))
             if d_first is None:
                 d_first = dn
@@ -391,6 +451,14 @@ class _Engine:
                 self.last_contraction = dn / max(d_first, 1e-300)
             Z = Z + d[:-1].reshape(Z.shape)
             p = p + d[-1]
+            done = dn <= self.s.newton_tol or (r <= 1e-10 * fn and dn >= 0.5 * d_last)
+            if done and not chord:
+                # the last step is below the tolerance: the point is converged when its
+                # residual is, and the factorisation of the iterate it came from (within
+                # newton_tol of it) serves its tangent; no Jacobian needed here
+                Rn = self.f.residual(Z, p, self.basis(H))
+                if np.linalg.norm(Rn) <= 1e-9 * fn:
+                    return Z, p, it, (lu, row)
             if chord:
                 R = self.f.residual(Z, p, self.basis(H))
                 pack = None
@@ -398,7 +466,7 @@ class _Engine:
             else:
                 R, pack = self._bordered(Z, p, H, row)
                 lu = pack[0]
-            if dn <= self.s.newton_tol or (r <= 1e-10 * fn and dn >= 0.5 * d_last):
+            if done:
                 # converged, or at the round-off floor of an ill-conditioned system (near
                 # a branch point) with a residual at round-off level
                 if np.linalg.norm(R) <= 1e-9 * fn:
@@ -428,7 +496,7 @@ class _Engine:
         try:
             if pack is None:
                 _, pack = self._bordered(Z, p, H, row)
-            u = scipy.linalg.lu_solve(pack[0], b, check_finite=False)
+            u = _lu_solve(pack[0], b)
             if not np.all(np.isfinite(u)):
                 raise _Failed("non-finite tangent")
         except _Failed:
@@ -484,7 +552,7 @@ class _Engine:
                 err = self._finer(st, H + max(2, H // 4), fixed_p)
         om = self.f.omega(p)
         pr = self.f.problem(p)
-        db = pr.transmissibility_db(Z, om, H)
+        db = st.db if st.db is not None else pr.transmissibility_db(Z, om, H)
         exps = mult = None
         n_unst, max_re, edge = -1, math.nan, math.nan
         if self.s.stability and self.s.stability_method == "monodromy":
@@ -518,23 +586,39 @@ class _Engine:
     def _finer(self, st: _State, H2: int, fixed_p: bool = False):
         """max |T(H2) - T(H)| [dB] of st, T(H2) from one Newton step at H2 harmonics.
 
-        The step starts from st zero-padded to H2 harmonics and solves the bordered
-        system on the hyperplane through st normal to its tangent (regular at folds).
-        The padded state's residual is the truncation residual, so the step's own error
-        is second order in it: far below the change it estimates.
+        The step starts from st zero-padded to H2 harmonics. Away from folds it is taken
+        at st's own p (``|dp/ds| >= fixed_p_min_tangent`` in the scaled metric), so that
+        both T are at the same Omega: on the hyperplane normal to the tangent the H2
+        point may sit at another p, and where T is steep in p that difference, not the
+        truncation, dominated the estimate (eccentric QZS raft, Omega 0.348: 0.006 dB
+        estimated for a 0.017 dB truncation error). Near a fold (where fixed p is
+        singular) it is taken on the hyperplane through st normal to its tangent. The
+        padded state's residual is the truncation residual, so the step's own error is
+        second order in it: far below the change it estimates.
         """
         self.stats["harmonic_checks"] += 1
         sp = self.padded(st, H2)
         n = sp.Z.size
         w = self.scale_vec(n)
-        R, (lu, _) = self._bordered(sp.Z, sp.p, H2, sp.t * w)
-        d = scipy.linalg.lu_solve(lu, -np.concatenate([R.reshape(-1), [0.0]]),
-                                  check_finite=False)
+        d = None
+        if abs(st.t[-1]) >= self.s.fixed_p_min_tangent:
+            row = np.zeros(n + 1)
+            row[n] = 1.0
+            try:
+                R, (lu, _) = self._bordered(sp.Z, sp.p, H2, row)
+                d = _lu_solve(lu, -np.concatenate([R.reshape(-1), [0.0]]))
+            except _Failed:
+                d = None
+        if d is None or not np.all(np.isfinite(d)):
+            R, (lu, _) = self._bordered(sp.Z, sp.p, H2, sp.t * w)
+            d = _lu_solve(lu, -np.concatenate([R.reshape(-1), [0.0]]))
         if not np.all(np.isfinite(d)):
             raise _Failed("non-finite harmonic check")
         Z2 = sp.Z + d[:-1].reshape(sp.Z.shape)
         p2 = sp.p + d[-1]
-        d1 = self.f.problem(st.p).transmissibility_db(st.Z, self.f.omega(st.p), st.H)
+        if st.db is None:
+            st.db = self.f.problem(st.p).transmissibility_db(st.Z, self.f.omega(st.p), st.H)
+        d1 = st.db
         d2 = self.f.problem(p2).transmissibility_db(Z2, self.f.omega(p2), H2)
         ok = np.isfinite(d1) & np.isfinite(d2)
         err = float(np.max(np.abs(d2[ok] - d1[ok]))) if np.any(ok) else 0.0
@@ -853,13 +937,14 @@ class _Engine:
         arclen = 0.0
         start_y = (st.Z.copy(), st.p)
         travelled_back = False
+        curv = None  # second-order predictor term from the last two tangents
         while True:
             if len(self.points) >= s.max_points:
                 self.status = "iteration limit"
                 self.note = f"max_points = {s.max_points} reached"
                 break
             try:
-                Z, p, it, pack = self.corrector(st, sig)
+                Z, p, it, pack = self.corrector(st, sig, curvature=curv)
                 theta = self.last_contraction
                 t_new, lu_new = self.tangent(Z, p, st.H, st.t, pack)
                 ok = True
@@ -876,7 +961,7 @@ class _Engine:
             if not ok:
                 self.stats["rejected_steps"] += 1
                 if DEBUG:
-                    print("reject", st.p, sig, why)
+                    self.trace.append((st.p, st.H, -1, why, 0, 0))
                 sig *= 0.5
                 if sig * self.pscale < s.min_step:
                     self.status = "stalled"
@@ -944,6 +1029,7 @@ class _Engine:
                         after, q.db.copy()))
                     prev_stable = after
             arclen += sig
+            sig_taken = sig
             pt_new.arclength = arclen
             # leaving the range through its end: the end point was landed on above
             if any(a == self.p1 for a in crossing) or (p - self.p1) * self.direction >= 0:
@@ -980,12 +1066,24 @@ class _Engine:
                 factor = min(2.0, max(0.5, s.target_contraction / max(theta, 1e-3)))
             else:
                 factor = min(2.0, max(0.5, 2.0 ** ((s.target_iterations - it) / 2.0)))
+            if s.target_angle is not None:
+                ang = math.degrees(math.acos(min(1.0, max(-1.0, cosang))))
+                factor = min(factor, max(0.5, s.target_angle * s.max_angle_deg
+                                         / max(ang, 1e-6)))
             ddb = np.nanmax(np.abs(pt_new.db - pt_prev.db)) if np.any(
                 np.isfinite(pt_new.db)) else 0.0
             if ddb > s.max_db_step:
                 factor = min(factor, max(0.3, s.max_db_step / ddb))
             sig = sig * factor
-            sig = min(sig, 0.9 * max_dp / (self.pscale * max(abs(st_new.t[-1]), 1e-300)))
+            sig_cap = 0.9 * max_dp / (self.pscale * max(abs(st_new.t[-1]), 1e-300))
+            if DEBUG:
+                self.trace.append((p, st_new.H, it, factor, ddb, sig < sig_cap))
+            sig = min(sig, sig_cap)
+            if s.predictor == "quadratic" and st_new.H == st.H and st.t.size == st_new.t.size:
+                # y'' = dt/ds: the tangents' change over the step just taken
+                curv = 0.5 * (st_new.t - st.t) / sig_taken
+            else:
+                curv = None
             st = st_new
         return self.points, self.bifurcations, self.status
 

@@ -67,17 +67,31 @@ def _stiffness_bound(Z, B, kind, params, Minv, n):
     return best
 
 
-@numba.njit(cache=True, error_model="numpy")
-def _rate(G, MinvC, X, out):
-    """``out = A X`` for ``A = [[0, I], [-G, -M^-1 C]]``, X (12, 12)."""
-    for c in range(12):
-        for r in range(6):
-            out[r, c] = X[6 + r, c]
-        for r in range(6):
-            acc = 0.0
-            for m in range(6):
-                acc -= G[r, m] * X[m, c] + MinvC[r, m] * X[6 + m, c]
-            out[6 + r, c] = acc
+@numba.njit(cache=True, error_model="numpy", fastmath=True)
+def _stage(G, MinvC, X, a, K, Y, b, S, out):
+    """One RK stage: ``out = A(X + a K)`` with ``A = [[0, I], [-G, -M^-1 C]]`` (12, 12),
+    and ``Y += b out``; S is scratch. Rows are contiguous: the inner loops run over the
+    12 columns."""
+    for r in range(12):
+        for c in range(12):
+            S[r, c] = X[r, c] + a * K[r, c]
+    for r in range(6):
+        for c in range(12):
+            out[r, c] = S[6 + r, c]
+    for r in range(6):
+        o = out[6 + r]
+        for c in range(12):
+            o[c] = 0.0
+        for m in range(6):
+            g = G[r, m]
+            d = MinvC[r, m]
+            sm = S[m]
+            sv = S[6 + m]
+            for c in range(12):
+                o[c] -= g * sm[c] + d * sv[c]
+    for r in range(12):
+        for c in range(12):
+            Y[r, c] += b * out[r, c]
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -101,28 +115,25 @@ def _monodromy(Z, omega, B, kind, params, Minv, MinvC, n_steps, Phi):
     for r in range(12):
         for c in range(12):
             Phi[r, c] = 1.0 if r == c else 0.0
+    k0 = np.zeros((12, 12))
     k1 = np.empty((12, 12))
     k2 = np.empty((12, 12))
     k3 = np.empty((12, 12))
     k4 = np.empty((12, 12))
     Y = np.empty((12, 12))
+    S = np.empty((12, 12))
     for n in range(n_steps):
-        _rate(G[2 * n], MinvC, Phi, k1)
+        # Y accumulates Phi + h/6 (k1 + 2 k2 + 2 k3 + k4), written back at the end
         for r in range(12):
             for c in range(12):
-                Y[r, c] = Phi[r, c] + 0.5 * h * k1[r, c]
-        _rate(G[2 * n + 1], MinvC, Y, k2)
+                Y[r, c] = Phi[r, c]
+        _stage(G[2 * n], MinvC, Phi, 0.0, k0, Y, h / 6.0, S, k1)
+        _stage(G[2 * n + 1], MinvC, Phi, 0.5 * h, k1, Y, h / 3.0, S, k2)
+        _stage(G[2 * n + 1], MinvC, Phi, 0.5 * h, k2, Y, h / 3.0, S, k3)
+        _stage(G[2 * n + 2], MinvC, Phi, h, k3, Y, h / 6.0, S, k4)
         for r in range(12):
             for c in range(12):
-                Y[r, c] = Phi[r, c] + 0.5 * h * k2[r, c]
-        _rate(G[2 * n + 1], MinvC, Y, k3)
-        for r in range(12):
-            for c in range(12):
-                Y[r, c] = Phi[r, c] + h * k3[r, c]
-        _rate(G[2 * n + 2], MinvC, Y, k4)
-        for r in range(12):
-            for c in range(12):
-                Phi[r, c] += h / 6.0 * (k1[r, c] + 2.0 * (k2[r, c] + k3[r, c]) + k4[r, c])
+                Phi[r, c] = Y[r, c]
 
 
 def steps_for(Z, omega, arrays, Minv, MinvC, resolution: float = 0.2) -> int:
