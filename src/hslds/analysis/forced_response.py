@@ -765,7 +765,9 @@ def _fmt_list(values, limit=6):
     return s + (", ..." if len(values) > limit else "")
 
 
-def _settings_with(settings, options):
+def settings_with(settings, options):
+    """``settings`` (default :class:`SteadyStateSettings`) with the keyword ``options``
+    replacing its fields; an unknown option name or a non-settings object is refused."""
     if settings is None:
         settings = SteadyStateSettings()
     if not isinstance(settings, SteadyStateSettings):
@@ -774,7 +776,7 @@ def _settings_with(settings, options):
         names = {f.name for f in fields(SteadyStateSettings)}
         for k in options:
             if k not in names:
-                raise ValueError(f"parameter '{k}' is unknown: transmissibility options are "
+                raise ValueError(f"parameter '{k}' is unknown: the time-integration options are "
                                  f"{sorted(names)}")
         current = {f.name: getattr(settings, f.name) for f in fields(settings)}
         settings = SteadyStateSettings(**{**current, **options})
@@ -985,7 +987,7 @@ def transmissibility_many(systems, excitations, omega, protocol: str = "rest",
         raise ValueError(
             f"parameter 'solver' = {solver!r}: must be a TimeIntegrator (DormandPrince, "
             "Tsit5, RK4, ScipyReference)")
-    settings = _settings_with(settings, options)
+    settings = settings_with(settings, options)
     inits = [None] * J if initial is None else list(initial)
     if len(inits) != J:
         raise ValueError(f"parameter 'initial' has {len(inits)} entries: must have one per "

@@ -146,7 +146,8 @@ class TimeIntegration:
 
     def __init__(self, protocol="rest", solver=None, settings=None, *, multistability="off",
                  **options):
-        from ..solvers.timeint import PROTOCOLS, DormandPrince, SteadyStateSettings, TimeIntegrator
+        from ..analysis.forced_response import settings_with
+        from ..solvers.timeint import PROTOCOLS, DormandPrince, TimeIntegrator
 
         if not isinstance(protocol, str):
             raise ValueError(
@@ -166,18 +167,7 @@ class TimeIntegration:
         if not isinstance(solver, TimeIntegrator):
             raise ValueError(f"parameter 'solver' = {solver!r}: must be DormandPrince, Tsit5, "
                              "RK4 or ScipyReference")
-        settings = SteadyStateSettings() if settings is None else settings
-        if not isinstance(settings, SteadyStateSettings):
-            raise ValueError(f"parameter 'settings' = {settings!r}: must be "
-                             "SteadyStateSettings")
-        if options:
-            names = {f.name for f in fields(SteadyStateSettings)}
-            for k in options:
-                if k not in names:
-                    raise ValueError(f"parameter '{k}' is unknown: the time-integration "
-                                     f"options are {sorted(names)}")
-            current = {f.name: getattr(settings, f.name) for f in fields(settings)}
-            settings = SteadyStateSettings(**{**current, **options})
+        settings = settings_with(settings, options)
         self.protocol = protocol
         self.multistability = multistability
         self.starts = multistability_starts(protocol, multistability)
