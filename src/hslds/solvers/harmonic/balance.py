@@ -217,9 +217,14 @@ class HarmonicProblem:
     def floquet(self, Z, omega: float):
         """Floquet multipliers (12,) and exponents of the orbit Z (monodromy, :mod:`.floquet`)."""
         if self._floquet_arrays is None:
-            B, kind, params, _ = self._arrays
+            # the kernel on the nonlinear axes only, the linear axes' constant stiffness
+            # added (the time integrator's lowering: same kernel, exact split)
+            from ..timeint.lowering import lower_rhs
+
+            lo = lower_rhs(self.system)
             Minv = np.linalg.inv(self.M)
-            self._floquet_arrays = ((B, kind, params), Minv, Minv @ self.C)
+            self._floquet_arrays = ((lo.B, lo.kind, lo.params,
+                                     np.ascontiguousarray(lo.L[:, :6])), Minv, Minv @ self.C)
         arrays, Minv, MinvC = self._floquet_arrays
         return floquet.floquet_multipliers(Z, omega, arrays, Minv, MinvC)
 

@@ -43,7 +43,26 @@ def _orbit_state(Z, theta, q):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _stiffness_bound(Z, B, kind, params, Minv, n):
+def _minv_stiffness(q, B, kind, params, Minv, MinvKlin, K, G):
+    """``G = M^-1 K(q)``: the kernel's tangent stiffness of the axes in ``B`` plus the
+    constant ``M^-1 K_lin`` of the linear axes left out of them (6, 6); K is scratch.
+    An empty ``Minv`` (0, 0) stands for the identity."""
+    kernels.tangent_stiffness(q, B, kind, params, K)
+    if Minv.shape[0] == 0:  # M = I (as the paper's units make it): no product
+        for r in range(6):
+            for c in range(6):
+                G[r, c] = MinvKlin[r, c] + K[r, c]
+        return
+    for r in range(6):
+        for c in range(6):
+            acc = MinvKlin[r, c]
+            for m in range(6):
+                acc += Minv[r, m] * K[m, c]
+            G[r, c] = acc
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _stiffness_bound(Z, B, kind, params, Minv, MinvKlin, n):
     """Largest row sum of ``|M^-1 K(q(theta))|`` over n phases: a bound on omega^2."""
     q = np.empty(6)
     K = np.empty((6, 6))
@@ -51,13 +70,7 @@ def _stiffness_bound(Z, B, kind, params, Minv, n):
     best = 0.0
     for j in range(n):
         _orbit_state(Z, 2.0 * math.pi * j / n, q)
-        kernels.tangent_stiffness(q, B, kind, params, K)
-        for r in range(6):
-            for c in range(6):
-                acc = 0.0
-                for m in range(6):
-                    acc += Minv[r, m] * K[m, c]
-                G[r, c] = acc
+        _minv_stiffness(q, B, kind, params, Minv, MinvKlin, K, G)
         for r in range(6):
             s = 0.0
             for c in range(6):
@@ -67,73 +80,116 @@ def _stiffness_bound(Z, B, kind, params, Minv, n):
     return best
 
 
-@numba.njit(cache=True, error_model="numpy", fastmath=True)
-def _stage(G, MinvC, X, a, K, Y, b, S, out):
-    """One RK stage: ``out = A(X + a K)`` with ``A = [[0, I], [-G, -M^-1 C]]`` (12, 12),
-    and ``Y += b out``; S is scratch. Rows are contiguous: the inner loops run over the
-    12 columns."""
-    for r in range(12):
-        for c in range(12):
-            S[r, c] = X[r, c] + a * K[r, c]
+@numba.njit(cache=True, error_model="numpy", fastmath=True, inline="always")
+def _rate(G, D, P, V, out):
+    """Lower half of ``A X``, ``out = -G P - D V`` (6, 12), for ``X = [P; V]`` and
+    ``A = [[0, I], [-G, -D]]`` (its upper half is V). The inner loops run over the 12
+    contiguous columns."""
     for r in range(6):
-        for c in range(12):
-            out[r, c] = S[6 + r, c]
-    for r in range(6):
-        o = out[6 + r]
+        o = out[r]
         for c in range(12):
             o[c] = 0.0
         for m in range(6):
             g = G[r, m]
-            d = MinvC[r, m]
-            sm = S[m]
-            sv = S[6 + m]
+            d = D[r, m]
+            pm = P[m]
+            vm = V[m]
             for c in range(12):
-                o[c] -= g * sm[c] + d * sv[c]
-    for r in range(12):
-        for c in range(12):
-            Y[r, c] += b * out[r, c]
+                o[c] -= g * pm[c] + d * vm[c]
 
 
-@numba.njit(cache=True, error_model="numpy")
-def _monodromy(Z, omega, B, kind, params, Minv, MinvC, n_steps, Phi):
-    """Fundamental matrix over one period by RK4 with ``n_steps`` equal steps."""
-    period = 2.0 * math.pi / omega
-    h = period / n_steps
+@numba.njit(cache=True, error_model="numpy", fastmath=True)
+def _segment(Z, omega, B, kind, params, Minv, MinvC, MinvKlin, h, j0, j1, Phi):
+    """Fundamental matrix ``Phi`` (12, 12) over RK4 steps ``j0 .. j1 - 1`` of size h,
+    from the identity (``j0 = 0, j1 = n_steps``: the monodromy matrix).
+
+    ``M^-1 K`` is evaluated at each step's start, midpoint (stages 2 and 3) and end (the
+    next step's start) along the way. The state is kept as its halves ``P = Phi[:6]``,
+    ``V = Phi[6:]``: the stages' upper halves are V plus multiples of the lower ones, so
+    only the lower halves (:func:`_rate`) are computed. (Two segments in parallel threads
+    were tried: on the shared 2-core machine the wait for the second thread made it
+    4x slower.)
+    """
     q = np.empty(6)
     K = np.empty((6, 6))
-    # M^-1 K at the 2 n_steps + 1 half-step phases (stages 2 and 3 share the midpoint)
-    G = np.empty((2 * n_steps + 1, 6, 6))
-    for j in range(2 * n_steps + 1):
-        _orbit_state(Z, math.pi * j / n_steps, q)
-        kernels.tangent_stiffness(q, B, kind, params, K)
+    Ga = np.empty((6, 6))
+    Gm = np.empty((6, 6))
+    Gb = np.empty((6, 6))
+    P = np.zeros((6, 12))
+    V = np.zeros((6, 12))
+    for r in range(6):
+        P[r, r] = 1.0
+        V[r, 6 + r] = 1.0
+    Ps = np.empty((6, 12))
+    Vs = np.empty((6, 12))
+    a1 = np.empty((6, 12))
+    a2 = np.empty((6, 12))
+    a3 = np.empty((6, 12))
+    a4 = np.empty((6, 12))
+    h2 = 0.5 * h
+    h6 = h / 6.0
+    dth = 0.5 * omega * h  # phase of half a step
+    _orbit_state(Z, 2.0 * dth * j0, q)
+    _minv_stiffness(q, B, kind, params, Minv, MinvKlin, K, Gb)
+    for n in range(j0, j1):
+        Ga, Gb = Gb, Ga
+        _orbit_state(Z, dth * (2 * n + 1), q)
+        _minv_stiffness(q, B, kind, params, Minv, MinvKlin, K, Gm)
+        _orbit_state(Z, dth * (2 * n + 2), q)
+        _minv_stiffness(q, B, kind, params, Minv, MinvKlin, K, Gb)
+        # k1 = [V; a1]
+        _rate(Ga, MinvC, P, V, a1)
+        # k2 = [V + h/2 a1; a2] at X + h/2 k1
         for r in range(6):
-            for c in range(6):
-                acc = 0.0
-                for m in range(6):
-                    acc += Minv[r, m] * K[m, c]
-                G[j, r, c] = acc
-    for r in range(12):
+            for c in range(12):
+                Ps[r, c] = P[r, c] + h2 * V[r, c]
+                Vs[r, c] = V[r, c] + h2 * a1[r, c]
+        _rate(Gm, MinvC, Ps, Vs, a2)
+        # k3 = [V + h/2 a2; a3] at X + h/2 k2
+        for r in range(6):
+            for c in range(12):
+                Ps[r, c] = P[r, c] + h2 * (V[r, c] + h2 * a1[r, c])
+                Vs[r, c] = V[r, c] + h2 * a2[r, c]
+        _rate(Gm, MinvC, Ps, Vs, a3)
+        # k4 = [V + h a3; a4] at X + h k3
+        for r in range(6):
+            for c in range(12):
+                Ps[r, c] = P[r, c] + h * (V[r, c] + h2 * a2[r, c])
+                Vs[r, c] = V[r, c] + h * a3[r, c]
+        _rate(Gb, MinvC, Ps, Vs, a4)
+        # X += h/6 (k1 + 2 k2 + 2 k3 + k4)
+        for r in range(6):
+            for c in range(12):
+                v = V[r, c]
+                k2t = v + h2 * a1[r, c]
+                k3t = v + h2 * a2[r, c]
+                k4t = v + h * a3[r, c]
+                P[r, c] += h6 * (v + 2.0 * (k2t + k3t) + k4t)
+                V[r, c] += h6 * (a1[r, c] + 2.0 * (a2[r, c] + a3[r, c]) + a4[r, c])
+    for r in range(6):
         for c in range(12):
-            Phi[r, c] = 1.0 if r == c else 0.0
-    k0 = np.zeros((12, 12))
-    k1 = np.empty((12, 12))
-    k2 = np.empty((12, 12))
-    k3 = np.empty((12, 12))
-    k4 = np.empty((12, 12))
-    Y = np.empty((12, 12))
-    S = np.empty((12, 12))
-    for n in range(n_steps):
-        # Y accumulates Phi + h/6 (k1 + 2 k2 + 2 k3 + k4), written back at the end
-        for r in range(12):
-            for c in range(12):
-                Y[r, c] = Phi[r, c]
-        _stage(G[2 * n], MinvC, Phi, 0.0, k0, Y, h / 6.0, S, k1)
-        _stage(G[2 * n + 1], MinvC, Phi, 0.5 * h, k1, Y, h / 3.0, S, k2)
-        _stage(G[2 * n + 1], MinvC, Phi, 0.5 * h, k2, Y, h / 3.0, S, k3)
-        _stage(G[2 * n + 2], MinvC, Phi, h, k3, Y, h / 6.0, S, k4)
-        for r in range(12):
-            for c in range(12):
-                Phi[r, c] = Y[r, c]
+            Phi[r, c] = P[r, c]
+            Phi[6 + r, c] = V[r, c]
+
+
+def _unpack(arrays, Minv):
+    """``(B, kind, params)`` of the kernel's axes and ``M^-1 K_lin``: ``arrays`` is
+    ``(B, kind, params)`` (all axes) or ``(B, kind, params, K_lin)`` with the constant
+    tangent stiffness ``K_lin`` (6, 6) of linear axes left out of ``B`` (the lowering of
+    :func:`hslds.solvers.timeint.lowering.lower_rhs`: the kernel then runs on the
+    nonlinear axes only)."""
+    if len(arrays) == 4:
+        B, kind, params, Klin = arrays
+        MinvKlin = np.ascontiguousarray(Minv @ Klin)
+    else:
+        B, kind, params = arrays
+        MinvKlin = np.zeros((6, 6))
+    if np.array_equal(Minv, np.eye(6)):
+        Minv = _IDENTITY
+    return B, kind, params, MinvKlin, Minv
+
+
+_IDENTITY = np.empty((0, 0))
 
 
 def steps_for(Z, omega, arrays, Minv, MinvC, resolution: float = 0.2) -> int:
@@ -147,10 +203,10 @@ def steps_for(Z, omega, arrays, Minv, MinvC, resolution: float = 0.2) -> int:
     real parts is about ``5e-6`` at the raft's fastest mode (omega 2.1), far less at the
     slower modes whose multipliers cross the unit circle.
     """
-    B, kind, params = arrays
+    B, kind, params, MinvKlin, Mi = _unpack(arrays, Minv)
     H = (Z.shape[0] - 1) // 2
     n_probe = max(16, 8 * H)
-    w2 = _stiffness_bound(Z, B, kind, params, Minv, n_probe)
+    w2 = _stiffness_bound(Z, B, kind, params, Mi, MinvKlin, n_probe)
     rate = max(math.sqrt(max(w2, 0.0)), float(np.max(np.sum(np.abs(MinvC), axis=1))),
                H * omega, omega)
     period = 2.0 * math.pi / omega
@@ -162,9 +218,11 @@ def monodromy(Z, omega, arrays, Minv, MinvC, n_steps: int | None = None):
     Z = np.ascontiguousarray(Z, dtype=float)
     if n_steps is None:
         n_steps = steps_for(Z, omega, arrays, Minv, MinvC)
-    B, kind, params = arrays
+    B, kind, params, MinvKlin, Mi = _unpack(arrays, Minv)
     Phi = np.empty((12, 12))
-    _monodromy(Z, float(omega), B, kind, params, Minv, MinvC, int(n_steps), Phi)
+    n_steps = int(n_steps)
+    _segment(Z, float(omega), B, kind, params, Mi, MinvC, MinvKlin,
+             2.0 * math.pi / omega / n_steps, 0, n_steps, Phi)
     return Phi
 
 
