@@ -7,10 +7,11 @@ eigenvalues are the Floquet multipliers. It is the independent reference of the
 harmonic-balance stability (the monodromy along the HB orbit, or Hill's method).
 
 The period map and its Jacobian are the compiled time integrator's flow
-(:func:`hslds.solvers.timeint.flow_jacobian`: the Dormand-Prince engine of the steady
-state, the model kernel as right-hand side, the Jacobian by central differences of 24
-perturbed starts replaying the base trajectory's steps, all in parallel): no second
-force law and no Python in the integration loop.
+(:func:`hslds.solvers.timeint.flow` and :func:`~hslds.solvers.timeint.flow_jacobian`: the
+Dormand-Prince engine of the steady state, the model kernel as right-hand side, the
+Jacobian by differences of perturbed starts replaying the base trajectory's steps, in
+parallel; forward differences for the Newton steps, central ones for the monodromy of
+the converged orbit): no second force law and no Python in the integration loop.
 """
 
 from __future__ import annotations
@@ -125,8 +126,8 @@ def shooting(system: System, excitation: Excitation, omega: float, y0=None, *,
     tol : float
         Newton tolerance on ``|Phi_T(y) - y| / |y|``.
     max_iter : int
-        Largest number of period maps with their Jacobian (Newton iterations, and the
-        halved steps of the damping).
+        Largest number of period maps (one trajectory each: the start, the Newton
+        iterates and the halved steps of the damping).
     rtol : float
         Relative tolerance of the compiled Dormand-Prince flow (its error norm, see
         :func:`hslds.solvers.timeint.flow`).
@@ -149,12 +150,15 @@ def shooting(system: System, excitation: Excitation, omega: float, y0=None, *,
     Paper Eq. (1): ``M q'' + R(q, q') = F(t)``. The Newton step solves
     ``(Phi_T'(y) - I) dy = -(Phi_T(y) - y)``; it is halved (at most four times) while
     the residual does not decrease, so that a start away from the orbit still
-    converges to it. At the converged state ``Phi_T'(y)`` is the monodromy matrix
+    converges to it; its Jacobian is the forward-difference one (12 replays of the
+    trajectory, error ~1e-7: the Newton iteration still contracts by ~1e-7 times the
+    conditioning of ``Phi_T' - I``), and trial states of the damping cost one
+    trajectory. At the converged state ``Phi_T'(y)`` is the monodromy matrix
     (variational equations ``d(dy)/dt = [[0, I], [-M^-1 K(q), -M^-1 C]] dy`` with the
     laws' exact tangent stiffness ``K``), here by internal numerical differentiation of
-    the compiled flow (central differences, error ~1e-10 relative).
+    the compiled flow with central differences (24 replays, error ~1e-10 relative).
     """
-    from .timeint import flow_jacobian
+    from .timeint import flow, flow_jacobian
 
     if not isinstance(system, System):
         raise ValueError(f"parameter 'system' = {system!r}: must be a hslds.System")
@@ -180,36 +184,49 @@ def shooting(system: System, excitation: Excitation, omega: float, y0=None, *,
         y = as_real_array("y0", y0, (12,)).copy()
     T = periods * 2 * math.pi / omega
     eye = np.eye(12)
+    scale = 1e-12  # |y| floor of the relative residual
+    counts = {"period_maps": 0, "jacobians": 0, "base_rhs_evaluations": 0}
 
-    def period_map(x):
-        end, jac, base = flow_jacobian(system, excitation, omega, x, T, rtol=rtol,
-                                       central=True, method=method)
-        ok = base.success and np.all(np.isfinite(end)) and np.all(np.isfinite(jac))
-        # the base trajectory's right-hand-side evaluations (its 24 replays add theirs)
-        return end[0], jac[0], int(base.nfev.sum()), bool(ok)
+    def end_of(x):
+        """Phi_T(x) (one trajectory) and whether it is finite."""
+        r = flow(system, excitation, omega, x, T, rtol=rtol, method=method)
+        counts["period_maps"] += 1
+        counts["base_rhs_evaluations"] += int(r.nfev.sum())
+        return r.y[0], bool(r.success and np.all(np.isfinite(r.y[0])))
+
+    def jacobian_at(x, central):
+        """Phi_T'(x): forward differences (12 replays of x's trajectory) for a Newton
+        step, central (24) for the monodromy of the converged orbit."""
+        _, jac, base = flow_jacobian(system, excitation, omega, x, T, rtol=rtol,
+                                     central=central, method=method)
+        counts["jacobians"] += 1
+        counts["base_rhs_evaluations"] += int(base.nfev.sum())
+        return jac[0], bool(base.success and np.all(np.isfinite(jac[0])))
+
+    def residual_of(x, end):
+        return float(np.linalg.norm(end - x) / max(np.linalg.norm(x), scale))
 
     t0 = time.perf_counter()
-    nfev = 0
     status = "iteration limit"
     mono = eye.copy()
-    res = math.inf
-    it = evals = 0
-    scale = 1e-12  # |y| floor of the relative residual
-    end, mono, n, ok = period_map(y)
-    evals, nfev = 1, n
+    it = 0
+    end, ok = end_of(y)
+    res = residual_of(y, end) if ok else math.inf
     while True:
         if not ok:
             status = "diverged"
             break
-        g = end - y
-        res = float(np.linalg.norm(g) / max(np.linalg.norm(y), scale))
         if res <= tol:
             status = "converged"
             break
-        if evals >= max_iter:
+        if counts["period_maps"] >= max_iter:
+            break
+        J, ok = jacobian_at(y, central=False)
+        if not ok:
+            status = "diverged"
             break
         try:
-            dy = np.linalg.solve(mono - eye, -g)
+            dy = np.linalg.solve(J - eye, -(end - y))
         except np.linalg.LinAlgError:
             status = "stalled"
             break
@@ -217,23 +234,26 @@ def shooting(system: System, excitation: Excitation, omega: float, y0=None, *,
         lam = 1.0
         while True:
             y_try = y + lam * dy
-            end_t, mono_t, n, ok_t = period_map(y_try)
-            evals += 1
-            nfev += n
-            res_t = (float(np.linalg.norm(end_t - y_try) / max(np.linalg.norm(y_try), scale))
-                     if ok_t else math.inf)
+            end_t, ok_t = end_of(y_try)
+            res_t = residual_of(y_try, end_t) if ok_t else math.inf
             # damped Newton: accept a decrease, or the full step when halving is done
-            if res_t < res or lam <= 1.0 / 16 or evals >= max_iter:
+            if res_t < res or lam <= 1.0 / 16 or counts["period_maps"] >= max_iter:
                 break
             lam *= 0.5
-        y, end, mono, ok = y_try, end_t, mono_t, ok_t
+        y, end, ok, res = y_try, end_t, ok_t, res_t
+    if ok:
+        # the monodromy of the last state (the orbit, when converged): central differences
+        mono_c, ok_c = jacobian_at(y, central=True)
+        if ok_c:
+            mono = mono_c
+        elif status == "converged":
+            status = "diverged"
     mult = np.linalg.eigvals(mono)
     mult = mult[np.argsort(-np.abs(mult))]
     msg = (f"shooting at Omega = {omega:.6g}: {status} after {it} Newton iteration(s) "
-           f"({evals} period maps), residual {res:.2e}; max |multiplier| "
+           f"({counts['period_maps']} period maps), residual {res:.2e}; max |multiplier| "
            f"{np.max(np.abs(mult)):.6f}")
     warns = () if status == "converged" else (msg,)
     return ShootingResult(y.copy(), omega, T, mono, mult, res, it, status, msg, warns,
-                          {"newton_iterations": it, "period_maps": evals,
-                           "base_rhs_evaluations": int(nfev),
+                          {"newton_iterations": it, **counts,
                            "elapsed_s": time.perf_counter() - t0})
