@@ -139,3 +139,25 @@ def test_example_problems_load():
             continue
         prob = load_problem(path)
         assert prob.objectives and prob.variables
+
+
+def test_a_problem_files_stroke_shares_the_band_objectives_time_integrations(monkeypatch):
+    # the example's stroke constraint has the band, points and protocols of its T_z
+    # objective: one steady-state time integration per protocol and design serves both
+    # (they were keyed by two excitation objects, one per function, and integrated twice)
+    import hslds.analysis.forced_response as fr
+    from hslds.design.evaluate import evaluate_design
+
+    prob = load_problem(EXAMPLES / "optimize_paper_raft.toml")
+    calls = []
+    real = fr.transmissibility
+
+    def counting(*args, **kw):
+        calls.append(kw.get("protocol"))
+        return real(*args, **kw)
+
+    monkeypatch.setattr(fr, "transmissibility", counting)
+    values, error = evaluate_design({**prob.objectives, **prob.constraints},
+                                    {"l_hat": 0.81234, "H_z": 0.4321, "D_r": 0.6543})
+    assert error is None, error
+    assert sorted(calls) == ["rest", "sweep-down", "sweep-up"]

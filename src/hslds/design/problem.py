@@ -126,7 +126,7 @@ def _frequency_factor(cfg, unit, path):
     return float(cfg.paper_units.omega_n), "Omega"
 
 
-def _function(tab, path, cfg, template, kind):
+def _function(tab, path, cfg, template, kind, exc):
     if not isinstance(tab, dict) or "type" not in tab:
         raise _err(path, f"= {describe(tab)}: must be a table with a 'type' from "
                          f"{FUNCTION_TYPES}")
@@ -136,7 +136,6 @@ def _function(tab, path, cfg, template, kind):
     kw = {k: v for k, v in tab.items() if k not in ("type", "name", "at_most", "at_least",
                                                     "unit")}
     common = {"make_system": template}
-    exc = ConfigExcitation(template) if cfg.excitation is not None else None
     limits = cfg.limits
     rules = kw.pop("rules", "LR")
     allowed = {
@@ -281,13 +280,16 @@ def load_problem(path) -> Problem:
     if bad:
         raise _err(f"search.{bad[0]}", f"is unknown: allowed {list(_SEARCH)}")
     objs, cons = {}, {}
+    # one excitation object for every function: the analyses they share (a band's time
+    # integrations for a transmissibility objective and a stroke constraint) are keyed by it
+    exc = ConfigExcitation(template) if cfg.excitation is not None else None
     for kind, key, target in (("objective", "objectives", objs),
                               ("constraint", "constraints", cons)):
         entries = doc.get(key, [])
         if not isinstance(entries, list):
             raise _err(key, "must be an array of tables ([[objectives]])")
         for k, tab in enumerate(entries):
-            name, f = _function(tab, f"{key}[{k}]", cfg, template, kind)
+            name, f = _function(tab, f"{key}[{k}]", cfg, template, kind, exc)
             base, n = name, 2
             while name in objs or name in cons:
                 name, n = f"{base} ({n})", n + 1
