@@ -14,6 +14,9 @@ One run measures, interleaved and repeated (issue 12, Must show):
     pseudo-arclength FRF; run as a subprocess with a time limit, skipped with a message
     where it does not install.
 
+(d) ``hslds.shooting`` (the compiled flow) against the solve_ivp shooting it replaced,
+    from the same HB orbit on hard points (beside Neimark-Sacker points and folds).
+
 Accuracy: max |T - T_ref| at the 100 frequencies where the reference is periodic, the
 reference being the DOP853 rtol 1e-10 steady state from rest of bench_dynamics.py (cached
 in bench_out/). HB gives every coexisting orbit at a frequency: the stable one nearest
@@ -113,6 +116,82 @@ def run_pyharm(py, problem):
     return d["times"][0], np.array(d["omega"]), np.array(d["T"])
 
 
+# ----------------------------------------------------------------- shooting
+#: hard points of hslds.shooting: (excitation, l_hat, HB range, frequencies); beside the
+#: eccentric raft's Neimark-Sacker points 0.50035 / 0.62242, the vertical raft's folds
+#: 0.44703 / 0.31210, and the superharmonic region's unstable orbit at 0.1
+SHOOTING_POINTS = [("eccentric", 0.667, (0.45, 0.56), (0.5003, 0.5004)),
+                   ("eccentric", 0.667, (0.58, 0.66), (0.6222, 0.6227)),
+                   ("vertical", 0.667, (0.30, 0.46), (0.3122, 0.4470)),
+                   ("eccentric", 0.667, (0.09, 0.11), (0.1,))]
+
+
+def scipy_shooting(system, excitation, omega, y0, rtol=1e-11, atol=1e-13, tol=1e-10):
+    """The shooting hslds had before the compiled flow: Newton on the period map with the
+    variational equations integrated alongside by solve_ivp DOP853 (a Python right-hand
+    side on the System's compiled restoring force and tangent stiffness)."""
+    from scipy.integrate import solve_ivp
+
+    Minv = np.linalg.inv(system.mass_matrix)
+    C = np.asarray(system.damping_matrix, dtype=float)
+    A = excitation.amplitude_at(omega).reshape(6)
+    T = 2 * np.pi / omega
+
+    def rhs(t, s):
+        q, qd = s[:6], s[6:12]
+        Ja = np.zeros((12, 12))
+        Ja[:6, 6:] = np.eye(6)
+        Ja[6:, :6] = -Minv @ system.tangent_stiffness(q)
+        Ja[6:, 6:] = -Minv @ C
+        return np.concatenate([qd, Minv @ ((A * np.exp(1j * omega * t)).real
+                                           - system.restoring_force(q, qd)),
+                               (Ja @ s[12:].reshape(12, 12)).ravel()])
+
+    y = np.asarray(y0, dtype=float).copy()
+    for _ in range(25):
+        end = solve_ivp(rhs, (0.0, T), np.concatenate([y, np.eye(12).ravel()]),
+                        method="DOP853", rtol=rtol, atol=atol).y[:, -1]
+        g, mono = end[:12] - y, end[12:].reshape(12, 12)
+        if np.linalg.norm(g) <= tol * np.linalg.norm(y):
+            return y, np.linalg.eigvals(mono)
+        y = y + np.linalg.solve(mono - np.eye(12), -g)
+    raise RuntimeError("scipy shooting did not converge")
+
+
+def shooting_bench(repeats):
+    """hslds.shooting (compiled flow) against :func:`scipy_shooting` from the same HB
+    start, interleaved: rows of (label, t_new list, t_old list, |dy|/|y|, max d|mu|)."""
+    import hslds
+    from hslds.paper import eccentric_excitation, standard_system, vertical_excitation
+
+    rows = []
+    for name, l_hat, rng, oms in SHOOTING_POINTS:
+        system = standard_system(l_hat)
+        exc = eccentric_excitation() if name == "eccentric" else vertical_excitation()
+        hb = hslds.harmonic_balance(system, exc, rng, at=list(oms))
+        for w in oms:
+            # the orbit whose largest multiplier is nearest the unit circle
+            i = min(hb.points_at(w),
+                    key=lambda j: abs(np.max(np.abs(hb.multipliers[j])) - 1.0))
+            y0 = hb.initial_state(i)
+            hslds.shooting(system, exc, w, y0)  # compiled code loaded, not timed
+            t_new, t_old = [], []
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                sh = hslds.shooting(system, exc, w, y0)
+                t_new.append(time.perf_counter() - t0)
+                t0 = time.perf_counter()
+                y_old, mu_old = scipy_shooting(system, exc, w, y0)
+                t_old.append(time.perf_counter() - t0)
+            dy = float(np.linalg.norm(sh.state - y_old) / np.linalg.norm(y_old))
+            dmu = float(np.max(np.abs(np.sort(np.abs(sh.multipliers))
+                                      - np.sort(np.abs(mu_old)))))
+            rows.append((f"{name} Omega {w:g} (max |mu| "
+                         f"{np.max(np.abs(sh.multipliers)):.5f}, {sh.status})",
+                         t_new, t_old, dy, dmu))
+    return rows
+
+
 # ----------------------------------------------------------------- accuracy
 def hb_error(hb, omega, ref, ok):
     """max over periodic reference points of |T - T_ref| for the nearest stable orbit."""
@@ -166,8 +245,9 @@ def main():
     ph_result = None
     hb = user = None
     for rep in range(REPEATS):
+        # the 100-point sweep: the continuation lands on the sweep's frequencies
         t0 = time.perf_counter()
-        hb = hslds.harmonic_balance(system, exc, RANGE)
+        hb = hslds.harmonic_balance(system, exc, RANGE, at=omega)
         t_hb.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
         user = dyn.user_scipy_sweep(L_HAT, omega, t_end, t_win, n_samp)
@@ -177,9 +257,8 @@ def main():
             if ph_result[0] is not None:
                 t_ph.append(ph_result[0])
     ok = ref_per
-    # accuracy: the same continuation landing on the 100 frequencies (not timed)
-    hb_at = hslds.harmonic_balance(system, exc, RANGE, at=omega)
-    err_hb = hb_error(hb_at, omega, ref_db, ok)
+    # accuracy of the timed result at the 100 frequencies
+    err_hb = hb_error(hb, omega, ref_db, ok)
     err_sp = float(np.nanmax(np.abs(user[ok] - ref_db[ok])))
     print(f"eccentric QZS raft (l_hat {L_HAT}, H_z 1), Omega {RANGE[0]}-{RANGE[1]}, "
           f"{REPEATS} interleaved repetitions, wall seconds min / median")
@@ -207,8 +286,21 @@ def main():
               f"its branch reaches {covered} of the {int(ok.sum())} periodic reference "
               "points (the error is over those)")
         print(f"  ratio pyHarm-os / hslds HB (median): {np.median(t_ph) / np.median(t_hb):.1f}x")
-    print(f"  ratio SciPy RK45 / hslds HB (median): {np.median(t_sp) / np.median(t_hb):.2f}x")
+    print(f"  ratio SciPy RK45 / hslds HB: min {min(t_sp) / min(t_hb):.2f}x, median "
+          f"{np.median(t_sp) / np.median(t_hb):.2f}x")
     print(f"  reference: DOP853 rtol 1e-10 from rest ({'cached' if cached else 'computed'})")
+
+    print(f"shooting from the HB orbit, hslds (compiled flow) vs solve_ivp DOP853 variational "
+          f"equations, {REPEATS} interleaved repetitions, wall seconds min / median")
+    ratios = []
+    for label, t_new, t_old, dy, dmu in shooting_bench(REPEATS):
+        ratios.append((min(t_old) / min(t_new), np.median(t_old) / np.median(t_new)))
+        print(f"  {label:<46} new {min(t_new):.3f} / {np.median(t_new):.3f}  old "
+              f"{min(t_old):.3f} / {np.median(t_old):.3f}  ratio {ratios[-1][1]:.1f}x  "
+              f"|dy|/|y| {dy:.1e}  d|mu| {dmu:.1e}")
+    r = np.array(ratios)
+    print(f"  ratio old / new over the points: min {r[:, 0].min():.1f}x, median "
+          f"{np.median(r[:, 1]):.1f}x")
 
 
 if __name__ == "__main__":

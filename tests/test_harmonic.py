@@ -268,6 +268,57 @@ def test_compiled_shooting_equals_the_solve_ivp_reference_on_an_unstable_orbit()
     assert not sh.stable
 
 
+@pytest.mark.parametrize("excitation, lo, hi, a, b, ns", [
+    # eccentric l_hat 0.667: the Neimark-Sacker points 0.50035 (stable -> unstable) and
+    # 0.62242 (unstable -> stable), each bracketed by two frequencies
+    ("eccentric", 0.45, 0.56, 0.5003, 0.5004, True),
+    ("eccentric", 0.58, 0.66, 0.6222, 0.6227, True),
+    # vertical l_hat 0.667: beside the folds 0.31210 (the middle orbit, max |mu| 1.29)
+    # and 0.44703 (the z-only upper orbit, unstable there with a multiplier 1.04:
+    # Phi' - I nearly singular)
+    ("vertical", 0.30, 0.46, 0.3122, 0.4470, False),
+])
+def test_compiled_shooting_on_hard_points_against_solve_ivp_and_hill(excitation, lo, hi, a, b,
+                                                                     ns):
+    """Orbits next to the bifurcations, the compiled shooting from the HB start: the state
+    and multipliers equal the solve_ivp DOP853 variational reference (measured: states
+    2e-10, |mu| 4e-8) and those of Hill's method on the HB orbit to the HB truncation
+    (measured 3e-4); the stability is HB's (monodromy, its verdict converged in the
+    harmonics); across each Neimark-Sacker bracket shooting's max |mu| crosses 1 where HB
+    located it. (Hill's verdict at 0.6227 is the 4-harmonic orbit's, whose NS sits at
+    0.62297: not compared.)"""
+    from hslds.solvers.harmonic.continuation import ContinuationSettings
+
+    raft = standard_system(0.667)
+    exc = eccentric_excitation() if excitation == "eccentric" else vertical_excitation()
+    hb = hslds.harmonic_balance(raft, exc, (lo, hi), at=[a, b])
+    hill = hslds.harmonic_balance(raft, exc, (lo, hi), at=[a, b],
+                                  settings=ContinuationSettings(stability_method="hill"))
+    if ns:
+        found = [x for x in hb.bifurcations if x.kind == "neimark-sacker"]
+        assert len(found) == 1 and a < found[0].omega < b, hb.describe_bifurcations()
+    verdicts = []
+    for w in (a, b):
+        # the orbit whose largest multiplier is nearest the unit circle: the hard one
+        i = min(hb.points_at(w),
+                key=lambda j: abs(np.max(np.abs(hb.multipliers[j])) - 1.0))
+        k = min(hill.points_at(w), key=lambda j: np.nanmax(np.abs(hill.db[j] - hb.db[i])))
+        y0 = hb.initial_state(i)
+        sh = hslds.shooting(raft, exc, w, y0)
+        assert sh.status == "converged" and sh.residual <= 1e-10, sh.message
+        y_ref, mono_ref, _ = _reference_shooting(raft, exc, w, y0)
+        assert np.linalg.norm(sh.state - y_ref) < 1e-8 * np.linalg.norm(y_ref)
+        mu = np.sort(np.abs(sh.multipliers))
+        assert np.max(np.abs(mu - np.sort(np.abs(np.linalg.eigvals(mono_ref))))) < 1e-6
+        assert np.max(np.abs(mu - np.sort(np.abs(hill.multipliers[k])))) < 2e-3
+        assert sh.stable == hb.stable[i]
+        verdicts.append(sh.stable)
+    if ns:
+        assert verdicts[0] != verdicts[1]
+    else:
+        assert verdicts == [False, False]  # the middle and the z-only upper orbit
+
+
 def test_shooting_from_rest_finds_the_attractor_and_its_multipliers():
     """From rest (far from the orbit: the damped Newton) to the stable orbit that HB
     gives at Omega = 1.5 on the eccentric l_hat = 0.9 raft; multipliers equal the HB

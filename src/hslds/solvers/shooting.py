@@ -106,6 +106,11 @@ class ShootingResult(Result):
                 ("stable", str(self.stable))]
 
 
+#: residual below which a Newton step's landing state gets the central-difference Jacobian
+#: (its monodromy, when it is converged there)
+CENTRAL_BELOW = 1e-5
+
+
 def shooting(system: System, excitation: Excitation, omega: float, y0=None, *,
              periods: int = 1, tol: float = 1e-10, max_iter: int = 25, rtol: float = 1e-12,
              method: str = "DormandPrince") -> ShootingResult:
@@ -150,10 +155,12 @@ def shooting(system: System, excitation: Excitation, omega: float, y0=None, *,
     Paper Eq. (1): ``M q'' + R(q, q') = F(t)``. The Newton step solves
     ``(Phi_T'(y) - I) dy = -(Phi_T(y) - y)``; it is halved (at most four times) while
     the residual does not decrease, so that a start away from the orbit still
-    converges to it; its Jacobian is the forward-difference one (12 replays of the
-    trajectory, error ~1e-7: the Newton iteration still contracts by ~1e-7 times the
-    conditioning of ``Phi_T' - I``), and trial states of the damping cost one
-    trajectory. At the converged state ``Phi_T'(y)`` is the monodromy matrix
+    converges to it. Each state's period map and Jacobian come from one parallel call of
+    the flow: forward differences (12 replays of the trajectory, error ~1e-7; the
+    Newton iteration still contracts by ~1e-7 times the conditioning of ``Phi_T' -
+    I``), or central ones where the step comes from a residual below
+    ``CENTRAL_BELOW`` = 1e-5 and so should land on the orbit; halved steps cost one
+    trajectory each. At the converged state ``Phi_T'(y)`` is the monodromy matrix
     (variational equations ``d(dy)/dt = [[0, I], [-M^-1 K(q), -M^-1 C]] dy`` with the
     laws' exact tangent stiffness ``K``), here by internal numerical differentiation of
     the compiled flow with central differences (24 replays, error ~1e-10 relative).
@@ -188,29 +195,32 @@ def shooting(system: System, excitation: Excitation, omega: float, y0=None, *,
     counts = {"period_maps": 0, "jacobians": 0, "base_rhs_evaluations": 0}
 
     def end_of(x):
-        """Phi_T(x) (one trajectory) and whether it is finite."""
+        """Phi_T(x) (one trajectory) and whether it is finite: a trial of the damping."""
         r = flow(system, excitation, omega, x, T, rtol=rtol, method=method)
         counts["period_maps"] += 1
         counts["base_rhs_evaluations"] += int(r.nfev.sum())
         return r.y[0], bool(r.success and np.all(np.isfinite(r.y[0])))
 
-    def jacobian_at(x, central):
-        """Phi_T'(x): forward differences (12 replays of x's trajectory) for a Newton
-        step, central (24) for the monodromy of the converged orbit."""
+    def map_and_jacobian(x, central):
+        """Phi_T(x) and Phi_T'(x) in one parallel call: forward differences (12 replays
+        of x's trajectory) for a Newton step, central (24) for a monodromy."""
         _, jac, base = flow_jacobian(system, excitation, omega, x, T, rtol=rtol,
                                      central=central, method=method)
+        counts["period_maps"] += 1
         counts["jacobians"] += 1
         counts["base_rhs_evaluations"] += int(base.nfev.sum())
-        return jac[0], bool(base.success and np.all(np.isfinite(jac[0])))
+        end = base.y[0]
+        return end, jac[0], bool(base.success and np.all(np.isfinite(end))
+                                 and np.all(np.isfinite(jac[0])))
 
     def residual_of(x, end):
         return float(np.linalg.norm(end - x) / max(np.linalg.norm(x), scale))
 
     t0 = time.perf_counter()
     status = "iteration limit"
-    mono = eye.copy()
     it = 0
-    end, ok = end_of(y)
+    end, J, ok = map_and_jacobian(y, central=False)
+    central = False
     res = residual_of(y, end) if ok else math.inf
     while True:
         if not ok:
@@ -221,33 +231,44 @@ def shooting(system: System, excitation: Excitation, omega: float, y0=None, *,
             break
         if counts["period_maps"] >= max_iter:
             break
-        J, ok = jacobian_at(y, central=False)
-        if not ok:
-            status = "diverged"
-            break
         try:
             dy = np.linalg.solve(J - eye, -(end - y))
         except np.linalg.LinAlgError:
             status = "stalled"
             break
         it += 1
-        lam = 1.0
-        while True:
-            y_try = y + lam * dy
-            end_t, ok_t = end_of(y_try)
-            res_t = residual_of(y_try, end_t) if ok_t else math.inf
-            # damped Newton: accept a decrease, or the full step when halving is done
-            if res_t < res or lam <= 1.0 / 16 or counts["period_maps"] >= max_iter:
-                break
-            lam *= 0.5
-        y, end, ok, res = y_try, end_t, ok_t, res_t
+        # a residual this small: the full step should land on the orbit (Newton squares
+        # it), so the Jacobian there is taken central, as the monodromy
+        central = res < CENTRAL_BELOW
+        y_try = y + dy
+        end_t, J_t, ok_t = map_and_jacobian(y_try, central)
+        res_t = residual_of(y_try, end_t) if ok_t else math.inf
+        if not res_t < res:
+            # damped Newton: halve while the residual does not decrease (at most four
+            # times, one trajectory each), then the Jacobian at the state taken
+            lam = 1.0
+            while lam > 1.0 / 16 and counts["period_maps"] < max_iter:
+                lam *= 0.5
+                y_try = y + lam * dy
+                end_t, ok_t = end_of(y_try)
+                res_t = residual_of(y_try, end_t) if ok_t else math.inf
+                if res_t < res:
+                    break
+            central = False
+            if ok_t:
+                end_t, J_t, ok_t = map_and_jacobian(y_try, central)
+                res_t = residual_of(y_try, end_t) if ok_t else math.inf
+        y, end, J, ok, res = y_try, end_t, J_t, ok_t, res_t
+    mono = eye.copy()
     if ok:
-        # the monodromy of the last state (the orbit, when converged): central differences
-        mono_c, ok_c = jacobian_at(y, central=True)
-        if ok_c:
-            mono = mono_c
-        elif status == "converged":
-            status = "diverged"
+        mono = J
+        if not central:
+            # the monodromy of the last state (the orbit, when converged): central
+            _, mono_c, ok_c = map_and_jacobian(y, central=True)
+            if ok_c:
+                mono = mono_c
+            elif status == "converged":
+                status = "diverged"
     mult = np.linalg.eigvals(mono)
     mult = mult[np.argsort(-np.abs(mult))]
     msg = (f"shooting at Omega = {omega:.6g}: {status} after {it} Newton iteration(s) "
