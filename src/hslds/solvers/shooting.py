@@ -131,8 +131,9 @@ def shooting(system: System, excitation: Excitation, omega: float, y0=None, *,
     tol : float
         Newton tolerance on ``|Phi_T(y) - y| / |y|``.
     max_iter : int
-        Largest number of period maps (one trajectory each: the start, the Newton
-        iterates and the halved steps of the damping).
+        Largest number of period maps before giving up (the start, the Newton iterates
+        and the halved steps of the damping; plus at most two for the Jacobians that
+        follow: after a damped step, and the monodromy of the last state).
     rtol : float
         Relative tolerance of the compiled Dormand-Prince flow (its error norm, see
         :func:`hslds.solvers.timeint.flow`).
