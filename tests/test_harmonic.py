@@ -344,6 +344,7 @@ def test_shooting_from_rest_finds_the_attractor_and_its_multipliers():
     (dict(rtol=1e-3), "rtol"),
     (dict(method="RK45"), "method"),
     (dict(max_iter=0), "max_iter"),
+    (dict(static_force=np.ones(6)), "static_force"),
 ])
 def test_shooting_bad_input_names_the_parameter(kw, match):
     args = dict(omega=1.0, y0=None)

@@ -113,7 +113,7 @@ CENTRAL_BELOW = 1e-5
 
 def shooting(system: System, excitation: Excitation, omega: float, y0=None, *,
              periods: int = 1, tol: float = 1e-10, max_iter: int = 25, rtol: float = 1e-12,
-             method: str = "DormandPrince") -> ShootingResult:
+             method: str = "DormandPrince", static_force=None) -> ShootingResult:
     """Refine a periodic orbit from ``y0`` by Newton shooting; monodromy and multipliers.
 
     Parameters
@@ -139,6 +139,10 @@ def shooting(system: System, excitation: Excitation, omega: float, y0=None, *,
         :func:`hslds.solvers.timeint.flow`).
     method : {"DormandPrince", "Tsit5"}
         The flow's integrator.
+    static_force : None
+        Not supported: the compiled flow has no constant load term, so an orbit of
+        :func:`hslds.harmonic_balance` with ``static_force=`` cannot be shot here (a
+        ValueError says so rather than shooting the unloaded system).
 
     Returns
     -------
@@ -168,6 +172,10 @@ def shooting(system: System, excitation: Excitation, omega: float, y0=None, *,
     """
     from .timeint import flow, flow_jacobian
 
+    if static_force is not None:
+        raise ValueError(f"parameter 'static_force' = {static_force!r}: shooting runs on the "
+                         "compiled flow, which has no constant load; only None is allowed "
+                         "(harmonic_balance takes a static force, shooting does not yet)")
     if not isinstance(system, System):
         raise ValueError(f"parameter 'system' = {system!r}: must be a hslds.System")
     if not isinstance(excitation, Excitation):
