@@ -336,6 +336,23 @@ def test_onset_without_crossing_says_so():
         onset_frequency(sys_, exc, res, direction="w")
 
 
+def test_fig06_sweep_onsets_sit_at_the_harmonic_balance_folds(fig6):
+    # PHYSICS.md §3: the jumps of a slow sweep sit at the folds. A second method: the folds
+    # of the HB branch. Just past a fold the sweep's state lingers near the vanished orbit;
+    # with too few windows such points read T >= 0 and the onset landed 5.7e-4 past the
+    # upper fold (0.447605 against 0.44703)
+    import hslds
+    from hslds.paper import vertical_excitation
+
+    hb = hslds.harmonic_balance(standard_system(l_hat=0.667), vertical_excitation(),
+                                (0.3, 0.5))
+    folds = sorted(b.omega for b in hb.bifurcations if b.kind == "fold")
+    assert len(folds) == 2, hb.describe_bifurcations()
+    on = fig6.data["onset"]
+    assert abs(float(on.sel(protocol="sweep-up", l_hat=0.667)) - folds[1]) <= 1e-4
+    assert abs(float(on.sel(protocol="sweep-down", l_hat=0.667)) - folds[0]) <= 1e-4
+
+
 def test_onset_recomputes_both_bracket_ends_with_the_refinement_solver():
     # a grid result made by a deliberately crude solver (RK4, 8 steps per period): the
     # onset of the ELS must still come out at sqrt(2), because every T it rests on is
