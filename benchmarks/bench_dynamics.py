@@ -10,7 +10,7 @@ One run measures, side by side (issue 4):
     period at that frequency), so both solve exactly the same problem and only the
     integrator differs;
 (b) ``hslds.transmissibility`` (default: compiled Dormand-Prince 5(4), attractor-safe
-    uniform tolerance, parallel over points), every point from rest
+    contraction-gated transient, parallel over points), every point from rest
     (``multistability="off"``: the same problem as the SciPy loop), on all threads and on
     one thread;
 
@@ -21,8 +21,9 @@ computed once), at the points
 that are periodic in both; non-periodic points are reported separately (T is only defined
 to its spread there, PHYSICS.md §3). Then the time to regenerate Figs. 6-13, in this
 process and in a fresh one whose numba cache starts empty (compilation included). Also,
-each measured side by side in the same run: the cost of the attractor-safe default
-against the relaxed transient of the earlier default; the cost of the multistability
+each measured side by side in the same run: the contraction-gated default against the
+uniform tolerance throughout (the default before it) and the relaxed transient of the
+earlier default; the cost of the multistability
 evidence; the engine before its bundled signature (issue 9) against now; and many
 designs in one call against a loop over them.
 
@@ -214,7 +215,8 @@ def main():
         print(f"{'':>6} hslds: {c['steps']} steps, {c['rejected_steps']} rejected, "
               f"{c['rhs_evaluations']} RHS + {c['sample_evaluations']} sample evaluations "
               f"({res.solver.name} rtol {res.solver.rtol:g}, "
-              f"relax_transient={res.solver.relax_transient}); hslds runs {t_lo:.3f}-"
+              f"relax_transient={res.solver.relax_transient}, contraction_gate="
+              f"{res.solver.contraction_gate}); hslds runs {t_lo:.3f}-"
               f"{t_hi:.3f} s")
     print(f"both sweeps: SciPy {tot_user:.2f} s, hslds {tot_hslds:.3f} s on {threads} "
           f"threads (ratio {tot_user / tot_hslds:.0f}x), {tot_one:.3f} s on one thread "
@@ -263,22 +265,30 @@ def _fmt_times(times, base):
 
 
 def _safety_cost(exc):
-    """The attractor-safe default against the relaxed transient of the earlier default."""
+    """The gated default against the uniform tolerance and the relaxed transient."""
     import hslds
     from hslds.paper import standard_system
     from hslds.solvers.timeint import DormandPrince
 
-    system = standard_system(0.667, H_z=1.0)
-    solvers = {"safe (default)": DormandPrince(),
+    systems = [standard_system(l_hat, H_z=1.0) for l_hat in L_HATS]
+    solvers = {"gated (default)": DormandPrince(),
+               "uniform": DormandPrince(contraction_gate=False),
                "relaxed transient": DormandPrince(relax_transient=True)}
-    fns = {k: (lambda s=s: hslds.transmissibility(system, exc, OMEGA, solver=s,
-                                                  multistability="off"))
+    fns = {k: (lambda s=s: [hslds.transmissibility(x, exc, OMEGA, solver=s,
+                                                   multistability="off") for x in systems])
            for k, s in solvers.items()}
-    steps = {k: f().stats["steps"] for k, f in fns.items()}
+    res = {k: f() for k, f in fns.items()}
+    steps = {k: sum(r.stats["steps"] for r in v) for k, v in res.items()}
+    diff = max(float(np.nanmax(np.abs(a.db - b.db)))
+               for a, b in zip(res["gated (default)"], res["uniform"], strict=True))
+    kept = sum(int(np.sum(r.run.extra["contraction_gate"] == 1)) for r in res["gated (default)"])
+    back = sum(int(np.sum(r.run.extra["contraction_gate"] == 2)) for r in res["gated (default)"])
     times = _alternate(fns, 8)
-    print("\ncost of the attractor-safe default (l_hat 0.667 sweep, 8 alternating runs): "
-          + _fmt_times(times, "relaxed transient") + "; steps "
-          + ", ".join(f"{k} {v}" for k, v in steps.items()))
+    print("\ntransient tolerance (both sweeps, 8 alternating runs): "
+          + _fmt_times(times, "gated (default)") + "; steps "
+          + ", ".join(f"{k} {v}" for k, v in steps.items())
+          + f"; gate kept at {kept} of {2 * OMEGA.size} points, rolled back at {back}; "
+          f"max |T_gated - T_uniform| {diff:.4f} dB")
 
 
 def _multistability_cost(exc):

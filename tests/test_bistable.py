@@ -12,13 +12,19 @@ one step of at most 0.003 further on, the default lands on the other branch, > 3
 away), and the tight reference itself is robust there: DOP853 at rtol 1e-10 and 1e-12
 agree to 1e-8 dB at every point (measured when the points were chosen; the relaxed
 transient of the old default missed the resonant branch by 9-35 dB at four of them).
+
+The default relaxes the transient only behind its contraction gate (issue 10: speed
+without changing an attractor). At most of the points near the folds the stroboscopic
+state contracts more slowly than the linearised decay rate and the gate stays shut; the
+cases marked "gate kept" are points next to a jump where it opened and its relaxed run
+was kept, so that they test the relaxation itself (the test checks the gate's state).
 """
 
 import numpy as np
 import pytest
 
 from hslds.paper import eccentric_excitation, standard_system, vertical_excitation
-from hslds.solvers.timeint import DormandPrince, ScipyReference, steady_state
+from hslds.solvers.timeint import DormandPrince, ScipyReference, _core, steady_state
 
 REFERENCE = ScipyReference("DOP853", rtol=1e-10, atol=1e-12)
 #: the alternative steady state at every point is > 3 dB away (up to 35 dB); the default's
@@ -69,6 +75,19 @@ CASES = [
     # eccentric l_hat 0.7 sweeping up: T_z +19.35 dB, fold at 0.6265 (to -0.5 dB)
     ("eccentric 0.7 sweep-up", 0.7, "eccentric", "sweep-up",
      np.r_[_arange(0.25, 0.62, 0.005), _arange(0.62, 0.6265, 0.001)], 0.629),
+    # gate kept: eccentric l_hat 0.667 sweeping up in steps of 0.0025, the resonant branch
+    # (T_z +18.10 dB) to its jump at 0.58 (to +0.2 dB)
+    ("eccentric 0.667 sweep-up, gate kept", 0.667, "eccentric", "sweep-up",
+     _arange(0.25, 0.5776, 0.0025), 0.58),
+    # gate kept: eccentric l_hat 0.7, steps of 0.0025, T_z +19.37 dB, jump at 0.6275
+    ("eccentric 0.7 sweep-up, gate kept", 0.7, "eccentric", "sweep-up",
+     _arange(0.25, 0.6251, 0.0025), 0.6275),
+    # eccentric sweeping down: l_hat 0.667 to 0.6225 (T_z -10.83 dB, -6.62 beyond 0.62)
+    # and l_hat 0.7 to 0.535 (T_z +6.98 dB, +15.82 beyond 0.5325)
+    ("eccentric 0.667 sweep-down", 0.667, "eccentric", "sweep-down",
+     _arange(0.75, 0.6224, -0.0025), 0.62),
+    ("eccentric 0.7 sweep-down", 0.7, "eccentric", "sweep-down",
+     _arange(0.75, 0.5349, -0.0025), 0.5325),
 ]
 
 
@@ -96,6 +115,8 @@ def test_default_reaches_the_attractor_of_a_tight_integration(case):
         start = run.y_end[visit[-2]]  # the state the default carried into the point
         ref = steady_state(system, exc, w, protocol=protocol, initial=start, solver=REFERENCE)
     assert run.status[k] == 0 and ref.status[0] == 0
+    if "gate kept" in case[0]:
+        assert run.extra["contraction_gate"][k] == _core.GATE_KEPT
     t_default, t_ref = _T(run)[k], _T(ref)[0]
     assert np.nanmax(np.abs(t_default - t_ref)) <= SAME_ATTRACTOR_DB, (t_default, t_ref)
 
@@ -119,3 +140,39 @@ def test_a_relaxed_transient_reaches_another_attractor():
     safe = _T(steady_state(system, exc, w))[0, 2]
     relaxed = _T(steady_state(system, exc, w, solver=DormandPrince(relax_transient=True)))[0, 2]
     assert safe > 12.0 and relaxed < -8.0
+
+
+def test_a_rolled_back_gate_gives_the_run_without_it_bit_for_bit():
+    # the vertical raft from rest at Omega 2.882: the gate opens, a later block grows and
+    # the point goes back to the gate's state; from there it runs at the uniform
+    # tolerance, so everything but the work done is that of the ungated run
+    system, exc = _setup(0.667, "vertical")
+    w = [0.05 + 144 * 2.95 / 150]
+    gated = steady_state(system, exc, w)
+    uniform = steady_state(system, exc, w, solver=DormandPrince(contraction_gate=False))
+    assert gated.extra["contraction_gate"][0] == _core.GATE_ROLLED_BACK
+    assert uniform.extra["contraction_gate"][0] == _core.GATE_NEVER
+    for key in ("status", "n_windows", "period", "window_rms", "samples", "isolator_rms",
+                "peak_deflection", "strobe", "state_rms", "residual_db", "strobe_distance",
+                "y_end", "t_end"):
+        assert np.array_equal(getattr(gated, key), getattr(uniform, key), equal_nan=True), key
+    assert gated.steps[0] > uniform.steps[0]  # the relaxed part was done in vain
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("protocol", ["rest", "sweep-up"])
+def test_the_gate_changes_no_result_of_the_eccentric_sweep(protocol):
+    # the paper's eccentric raft over Omega 0.05-3: with the gate (the default) T is that
+    # of the uniform tolerance throughout to within the default's accuracy (0.0036 dB at
+    # most over the figures' grids, both l_hat, both excitations, all protocols, when
+    # the gate's constants were chosen), the gate was kept at most points, and it saved
+    # steps
+    system, exc = _setup(0.667, "eccentric")
+    w = np.linspace(0.05, 3.0, 40)
+    gated = steady_state(system, exc, w, protocol=protocol)
+    uniform = steady_state(system, exc, w, protocol=protocol,
+                           solver=DormandPrince(contraction_gate=False))
+    assert np.array_equal(gated.status, uniform.status)
+    assert np.nanmax(np.abs(_T(gated) - _T(uniform))) <= 0.005
+    assert np.sum(gated.extra["contraction_gate"] == _core.GATE_KEPT) >= 0.6 * w.size
+    assert gated.steps.sum() < 0.93 * uniform.steps.sum()

@@ -35,9 +35,10 @@ from ..solvers.timeint import DormandPrince, SteadyStateSettings
 __all__ = ["onset_frequency", "OnsetFrequency", "REFINEMENT_SOLVER", "REFINEMENT_TOL_DB",
            "REFINEMENT_MAX_WINDOWS"]
 
-#: the default refinement solver: a uniform tolerance (no transient relaxation, which can
-#: change the attractor reached near a basin edge) and 100x tighter than the default
-REFINEMENT_SOLVER = DormandPrince(rtol=1e-6, relax_transient=False)
+#: the default refinement solver: a uniform tolerance (no transient relaxation, not even
+#: the default's contraction-gated one: the refinement runs at the basin edges) and 100x
+#: tighter than the default
+REFINEMENT_SOLVER = DormandPrince(rtol=1e-6, relax_transient=False, contraction_gate=False)
 #: the steady-state tolerance [dB] of the refinement runs
 REFINEMENT_TOL_DB = 1e-3
 #: the most RMS windows per refinement point: just past a fold a sweep's state lingers

@@ -17,6 +17,8 @@ import math
 
 import numba
 import numpy as np
+from numba.core import types
+from numba.extending import intrinsic
 
 from ...model import kernels
 
@@ -35,11 +37,52 @@ METHOD_TS5 = 2
 LOG_1E_4 = math.log(1e-4)
 
 # counts[] layout
-C_STATUS, C_STEPS, C_REJECTED, C_NFEV, C_WINDOWS, C_PERIOD, C_NSAMP, C_NSTROBE = range(8)
-N_COUNTS = 8
+C_STATUS, C_STEPS, C_REJECTED, C_NFEV, C_WINDOWS, C_PERIOD, C_NSAMP, C_NSTROBE, C_GATE = range(9)
+N_COUNTS = 9
 # info[] layout
-I_TEND, I_HLAST, I_STROBE_DIST, I_RESIDUAL_DB, I_TWIN0, I_SAMPLE_FEV, I_ALIAS_DB = range(7)
-N_INFO = 7
+(I_TEND, I_HLAST, I_STROBE_DIST, I_RESIDUAL_DB, I_TWIN0, I_SAMPLE_FEV, I_ALIAS_DB, I_TGATE,
+ I_GATE_BLOCK) = range(9)
+N_INFO = 9
+
+# ------------------------------------------------- contraction gate (counts[C_GATE])
+# The transient runs at the uniform tolerance until the stroboscopic state (phase 0 of
+# every period) is seen contracting at least at the linearised decay rate, the rate the
+# relaxation schedule assumes; only then is the tolerance relaxed (by the schedule of
+# relax_transient, and never beyond the motion per period measured since the gate), and
+# the relaxed run is kept only if no block grows until the windows converge; otherwise
+# the point goes back to the gate's state and runs on at the uniform tolerance, exactly
+# as if the gate had never opened (docs/dynamics.md, "The right steady state where the
+# raft is bistable"). The strobes are taken in blocks of max(ceil(P / 2),
+# GATE_BLOCK_MIN) periods; a block's size is its largest strobe-to-strobe step, each
+# component scaled by its running amplitude (at least 1 % of the largest one).
+GATE_NEVER = 0        #: uniform tolerance throughout (the gate never opened)
+GATE_KEPT = 1         #: relaxed after the gate opened; the contraction held to the end
+GATE_ROLLED_BACK = 2  #: the gate opened, the contraction failed: rerun from the gate's
+#:                       state at the uniform tolerance (as if it had never opened)
+GATE_BLOCK_MIN = 3
+#: the gate opens at the end of a block at most GATE_OPEN large (per-period motion at
+#: most the amplitude of the orbit) that is the second in a row to shrink, each by at
+#: least exp(-GATE_RATE rate t_block) (rate: the slowest linearised decay rate); it does
+#: not open where fewer than two blocks would remain before the windows
+GATE_OPEN = 1.0
+GATE_RATE = 1.0
+#: after the gate the relaxation factor is at most GATE_BUDGET times the smallest block
+#: since the gate over rtol (the local error tolerance stays below the motion per
+#: period); the gate does not open where that allows less than a factor 2
+GATE_BUDGET = 1.0
+#: after the gate, a block larger than GATE_GROWTH times the smallest since the gate
+#: and than GATE_NOISE rtol (the integration's own noise) is growth, e.g. a trajectory
+#: leaving a saddle orbit: rollback
+GATE_GROWTH = 4.0
+GATE_NOISE = 10.0
+
+
+def gate_settings(on: bool) -> np.ndarray:
+    """The gate's entry of the settings bundle (all zero: no gate)."""
+    if not on:
+        return np.zeros(5)
+    return np.array([GATE_OPEN, GATE_RATE, GATE_BUDGET, GATE_GROWTH, GATE_BLOCK_MIN],
+                    dtype=float)
 
 # ------------------------------------------------- Dormand-Prince 5(4) tableau
 # Dormand & Prince (1980); dense output coefficients as in Hairer, Norsett & Wanner,
@@ -196,14 +239,20 @@ def _sample(theta, h, method, q, v, Kq, Kv, qd, vd):
         t2 = t1 * theta
         t3 = t2 * theta
         t4 = t3 * theta
+        # the stage weights once per sample, not once per component (a third of the
+        # cost of a sample)
+        w0 = _TAB_P[k, 0, 0] * t1 + _TAB_P[k, 0, 1] * t2 + _TAB_P[k, 0, 2] * t3 + _TAB_P[k, 0, 3] * t4
+        w1 = _TAB_P[k, 1, 0] * t1 + _TAB_P[k, 1, 1] * t2 + _TAB_P[k, 1, 2] * t3 + _TAB_P[k, 1, 3] * t4
+        w2 = _TAB_P[k, 2, 0] * t1 + _TAB_P[k, 2, 1] * t2 + _TAB_P[k, 2, 2] * t3 + _TAB_P[k, 2, 3] * t4
+        w3 = _TAB_P[k, 3, 0] * t1 + _TAB_P[k, 3, 1] * t2 + _TAB_P[k, 3, 2] * t3 + _TAB_P[k, 3, 3] * t4
+        w4 = _TAB_P[k, 4, 0] * t1 + _TAB_P[k, 4, 1] * t2 + _TAB_P[k, 4, 2] * t3 + _TAB_P[k, 4, 3] * t4
+        w5 = _TAB_P[k, 5, 0] * t1 + _TAB_P[k, 5, 1] * t2 + _TAB_P[k, 5, 2] * t3 + _TAB_P[k, 5, 3] * t4
+        w6 = _TAB_P[k, 6, 0] * t1 + _TAB_P[k, 6, 1] * t2 + _TAB_P[k, 6, 2] * t3 + _TAB_P[k, 6, 3] * t4
         for r in range(6):
-            aq = 0.0
-            av = 0.0
-            for j in range(7):
-                w = (_TAB_P[k, j, 0] * t1 + _TAB_P[k, j, 1] * t2 + _TAB_P[k, j, 2] * t3
-                     + _TAB_P[k, j, 3] * t4)
-                aq += Kq[j, r] * w
-                av += Kv[j, r] * w
+            aq = (Kq[0, r] * w0 + Kq[1, r] * w1 + Kq[2, r] * w2 + Kq[3, r] * w3
+                  + Kq[4, r] * w4 + Kq[5, r] * w5 + Kq[6, r] * w6)
+            av = (Kv[0, r] * w0 + Kv[1, r] * w1 + Kv[2, r] * w2 + Kv[3, r] * w3
+                  + Kv[4, r] * w4 + Kv[5, r] * w5 + Kv[6, r] * w6)
             qd[r] = q[r] + h * aq
             vd[r] = v[r] + h * av
     else:
@@ -414,14 +463,14 @@ def _next_step(h, err, log_err_old, prev_rejected):
 #    atol (n,12), h_init (n,), h_max (n,), bound_q (n,), bound_v (n,), ref (n,3),
 #    conv_rate (n,), relax_rate (n,))
 # settings (scalars): (method, n_win_min, n_win_max, rtol, relax_max, max_steps, tol_db,
-#    periodic_tol)
+#    periodic_tol, gated: relaxation only after the contraction gate opens)
 # outputs (leading axis = point): (counts, win_rms, samples, iso_rms, iso_peak, strobe,
 #    state_rms, y_end, info)
 # sequences: the points run in the order ``order``; sequence j is
 #   ``order[seq_ptr[j]:seq_ptr[j+1]]``, started from ``y_start[j]``, each later point
 #   from the previous point's final state (a sweep); a point alone in its sequence is
-#   an independent point. Lane k (one per thread) runs sequences
-#   ``lane_seq[lane_ptr[k]:lane_ptr[k+1]]``.
+#   an independent point. The lanes (one per thread) take the sequences in the order of
+#   ``queue``, each the next one left when it has finished its last.
 
 
 @numba.njit(cache=True, inline="always")
@@ -467,7 +516,9 @@ def integrate_point(rhs, full, point, settings, out, y0):
     B, T, kind, params, damp = full
     (Ar, Ai, omega, n_transient, P, n_samp, atol, h_init, h_max, bound_q, bound_v, ref,
      conv_rate, relax_rate) = point
-    method, n_win_min, n_win_max, rtol, relax_max, max_steps, tol_db, periodic_tol = settings
+    (method, n_win_min, n_win_max, rtol, relax_max, max_steps, tol_db, periodic_tol,
+     gate) = settings
+    gate_open, gate_rate, gate_budget, gate_growth, gate_block_min = gate
     counts, win_rms, samples, iso_rms, iso_peak, strobe, state_rms, y_end, info = out
 
     period = 2.0 * math.pi / omega
@@ -523,8 +574,70 @@ def integrate_point(rhs, full, point, settings, out, y0):
     h_min = 1e-12 * period
     # before t_relax the transient's tolerance relaxation sits at its cap relax_max
     t_relax = t_w0 - math.log(relax_max) / relax_rate if relax_rate > 0.0 else t_w0
+    # contraction gate (gated relaxation): the transient runs at the uniform tolerance
+    # until the strobed state (phase 0 of every period) is seen contracting; see
+    # docs/dynamics.md. gate: 0 watching, 1 open (relaxed), 2 not watching, 3 rolled back
+    use_gate = gate_open > 0.0 and relax_rate > 0.0 and method != METHOD_RK4
+    gate = 0 if use_gate else 2
+    t_gate = np.nan
+    gate_blk = np.nan
+    nb = max((P + 1) // 2, int(gate_block_min))  # periods per block of strobes
+    fac_cap = 1.0                        # relaxation allowed by the contraction
+    contr = math.exp(-gate_rate * relax_rate * nb * period) if relax_rate > 0.0 else 0.0
+    k_str = 1                            # next strobe at k_str periods
+    n_blk = 0
+    n_blocks = 0
+    blk = 0.0
+    blk_prev = np.inf
+    ratio_prev = np.inf
+    blk_min = np.inf
+    z_prev = np.empty(12)
+    for c in range(12):
+        z_prev[c] = y0[c]
+    ck = np.empty(36)                    # checkpoint: q, v, their derivatives, peak
+    ck_t = ck_c = ck_s = ck_h = ck_le = 0.0
+    save = False
+    roll = False
 
     while True:
+        if roll:
+            # back to the gate's state, then on at the uniform tolerance: from here the
+            # point runs exactly as if the gate had never opened
+            roll = False
+            gate = 3
+            t = ck_t
+            c_t = ck_c
+            s_t = ck_s
+            h = ck_h
+            log_err_old = ck_le
+            prev_rejected = False
+            for r in range(6):
+                q[r] = ck[r]
+                v[r] = ck[6 + r]
+                Kq[0, r] = ck[12 + r]
+                Kv[0, r] = ck[18 + r]
+            for c in range(12):
+                peak[c] = ck[24 + c]
+                st_sum[c] = 0.0
+            for d in range(3):
+                win_even[d] = 0.0
+                win_odd[d] = 0.0
+            # outputs of the relaxed run's windows, if any: unset, as in a run without it
+            for m in range(w):
+                for d in range(3):
+                    win_rms[m, d] = np.nan
+            for m in range(min((w + 1) * P + 1, strobe.shape[0])):
+                for c in range(12):
+                    strobe[m, c] = np.nan
+            w = 0
+            s = 0
+            s_per = 0
+            s_ph = 0
+            t_stop = t_w0 + P * period
+            period_k = 0
+            dist = np.inf
+            resid = np.inf
+            alias = np.nan
         if steps + rejected >= max_steps:
             status = STEP_LIMIT
             break
@@ -546,11 +659,13 @@ def integrate_point(rhs, full, point, settings, out, y0):
         st_first = 1
         if method != METHOD_RK4:
             fac = 1.0
-            if relax_rate > 0.0 and t + h < t_w0:
+            if relax_rate > 0.0 and t + h < t_w0 and (gate == 1 or not use_gate):
                 if t + h < t_relax:
                     fac = relax_max
                 else:
                     fac = math.exp(relax_rate * (t_w0 - t - h))
+                if use_gate and fac > fac_cap:
+                    fac = fac_cap
             err = _embedded_error(method, h, fac, rtol, atol, q, v, qs, vs, peak, Kq, Kv)
             if not (err <= 1.0):
                 rejected += 1
@@ -560,6 +675,9 @@ def integrate_point(rhs, full, point, settings, out, y0):
                 else:
                     h = h * max(0.2, 0.9 * err ** -0.2)
                 if h < h_min:
+                    if gate == 1:
+                        roll = True
+                        continue
                     status = STEP_TOO_SMALL
                     break
                 continue
@@ -603,6 +721,55 @@ def integrate_point(rhs, full, point, settings, out, y0):
             if s_ph == n_samp:
                 s_ph = 0
                 s_per += 1
+        # ------------------------------------------------------- contraction gate
+        while gate < 2 and k_str * period <= t_new:
+            theta = min(max((k_str * period - t) / h, 0.0), 1.0)
+            _sample(theta, h, method, q, v, Kq, Kv, qd, vd)
+            k_str += 1
+            mq = 0.0
+            mv = 0.0
+            for r in range(6):
+                mq = max(mq, peak[r])
+                mv = max(mv, peak[6 + r])
+            dz = 0.0
+            for r in range(6):
+                e = abs(qd[r] - z_prev[r]) / max(peak[r], 1e-2 * mq, 1e-300)
+                ev = abs(vd[r] - z_prev[6 + r]) / max(peak[6 + r], 1e-2 * mv, 1e-300)
+                dz = max(dz, e, ev)
+                z_prev[r] = qd[r]
+                z_prev[6 + r] = vd[r]
+            blk = max(blk, dz)
+            n_blk += 1
+            if n_blk == nb:
+                if gate == 0:
+                    if t_new + 2.0 * nb * period > t_w0:
+                        # too late: the relaxation would not be checked over two blocks
+                        # before the windows (and would save little)
+                        gate = 2
+                    elif (n_blocks >= 2 and blk <= gate_open and blk <= contr * blk_prev
+                          and ratio_prev <= contr and not last):
+                        if gate_budget * blk < 2.0 * rtol:
+                            # contracted too far already for a relaxation to pay
+                            gate = 2
+                        else:
+                            gate = 1
+                            save = True
+                            t_gate = t_new
+                            gate_blk = blk
+                            blk_min = blk
+                            fac_cap = gate_budget * blk / rtol
+                elif not (blk <= max(gate_growth * blk_min, GATE_NOISE * rtol)):
+                    roll = True
+                else:
+                    blk_min = min(blk_min, blk)
+                    fac_cap = max(gate_budget * blk_min / rtol, 1.0)
+                ratio_prev = blk / blk_prev if blk_prev > 0.0 else np.inf
+                blk_prev = blk
+                blk = 0.0
+                n_blk = 0
+                n_blocks += 1
+        if roll:
+            continue
         # ---------------------------------------------------------- accept state
         # running amplitude of each component (memory of about two periods): the
         # relative error is measured against the oscillation amplitude, not against the
@@ -629,6 +796,13 @@ def integrate_point(rhs, full, point, settings, out, y0):
             if not (abs(q[r]) <= bound_q and abs(v[r]) <= bound_v):
                 bad = True
         if bad:
+            if gate == 1 and not save:
+                roll = True
+                continue
+            if save:  # opened at this very step: never relaxed
+                gate = 2
+                t_gate = np.nan
+                gate_blk = np.nan
             status = DIVERGED
             break
         # ------------------------------------------------------- window complete
@@ -681,6 +855,9 @@ def integrate_point(rhs, full, point, settings, out, y0):
                     status = CONVERGED
                     break
             if w >= n_win_max:
+                if gate == 1:
+                    roll = True
+                    continue
                 status = NOT_CONVERGED if period_k > 0 else NOT_PERIODIC
                 break
             t_stop = t_w0 + (w + 1) * P * period
@@ -689,6 +866,21 @@ def integrate_point(rhs, full, point, settings, out, y0):
             h, log_err_old = _next_step(h_try if last else h, err, log_err_old,
                                         prev_rejected)
             prev_rejected = False
+        if save:
+            # the gate opened at the end of this step: the state to come back to
+            save = False
+            ck_t = t
+            ck_c = c_t
+            ck_s = s_t
+            ck_h = h
+            ck_le = log_err_old
+            for r in range(6):
+                ck[r] = q[r]
+                ck[6 + r] = v[r]
+                ck[12 + r] = Kq[0, r]
+                ck[18 + r] = Kv[0, r]
+            for c in range(12):
+                ck[24 + c] = peak[c]
 
     if status <= NOT_CONVERGED and w > 0:
         # the window just completed is the final one: per-isolator RMS forces and peak
@@ -702,6 +894,7 @@ def integrate_point(rhs, full, point, settings, out, y0):
     counts[C_PERIOD] = period_k
     counts[C_NSAMP] = nsw
     counts[C_NSTROBE] = w * P + 1 if w > 0 else 0
+    counts[C_GATE] = GATE_KEPT if gate == 1 else (GATE_ROLLED_BACK if gate == 3 else GATE_NEVER)
     for r in range(6):
         y_end[r] = q[r]
         y_end[6 + r] = v[r]
@@ -712,11 +905,32 @@ def integrate_point(rhs, full, point, settings, out, y0):
     info[I_TWIN0] = t_w0
     info[I_SAMPLE_FEV] = sample_fev + (nsw if status <= NOT_CONVERGED and w > 0 else 0)
     info[I_ALIAS_DB] = alias
+    info[I_TGATE] = t_gate
+    info[I_GATE_BLOCK] = gate_blk
+
+
+@intrinsic
+def _fetch_add(typingctx, counter, value):
+    """``counter[0] += value`` atomically; returns the value before (an LLVM atomicrmw).
+
+    numba has no atomic operations on the CPU: the lanes of :func:`run_sequences` take
+    their next sequence from one shared counter with this.
+    """
+    if not (isinstance(counter, types.Array) and counter.dtype == types.int64
+            and counter.ndim == 1 and value == types.int64):
+        return None
+    sig = types.int64(counter, value)
+
+    def codegen(context, builder, signature, args):
+        ary = context.make_array(signature.args[0])(context, builder, args[0])
+        return builder.atomic_rmw("add", ary.data, args[1], "seq_cst")
+
+    return sig, codegen
 
 
 @numba.njit(cache=True)
-def _run_lane(designs, points, settings, outputs, order, seq_ptr, y_start, lane_seq, k0, k1):
-    """The sequences ``lane_seq[k0:k1]`` of one lane, in order (see :func:`run_sequences`).
+def _run_lane(designs, points, settings, outputs, order, seq_ptr, y_start, queue, counter):
+    """Sequences of ``queue`` until none is left, each taken from the shared ``counter``.
 
     A function of its own, so that the parallel loop's body is one call: the parfor
     lowering of the tuples' unpacking and the sequence loop cost seconds of compilation.
@@ -724,8 +938,12 @@ def _run_lane(designs, points, settings, outputs, order, seq_ptr, y_start, lane_
     design = points[0]
     counts = outputs[0]
     y_end = outputs[7]
-    for k in range(k0, k1):
-        j = lane_seq[k]
+    n = queue.shape[0]
+    while True:
+        k = _fetch_add(counter, np.int64(1))
+        if k >= n:
+            break
+        j = queue[k]
         y = y_start[j].copy()
         for m in range(seq_ptr[j], seq_ptr[j + 1]):
             i = order[m]  # point i, output row m
@@ -740,9 +958,10 @@ def _run_lane(designs, points, settings, outputs, order, seq_ptr, y_start, lane_
 
 
 @numba.njit(cache=True, parallel=True)
-def run_sequences(designs, points, settings, outputs, order, seq_ptr, y_start, lane_ptr,
-                  lane_seq):
-    """Run sequences of points (independent points, sweeps) in parallel, one lane per thread.
+def run_sequences(designs, points, settings, outputs, order, seq_ptr, y_start, queue,
+                  n_lanes):
+    """Run sequences of points (independent points, sweeps) in parallel on ``n_lanes``
+    lanes (one per thread).
 
     See the bundles above: inputs of point ``i = order[m]`` go to output row ``m``.
     Along a sequence every point starts from the previous point's final state (every
@@ -750,15 +969,16 @@ def run_sequences(designs, points, settings, outputs, order, seq_ptr, y_start, l
     state and the excitation phase are continuous); after a failed point (diverged, step
     limit) the next one restarts from rest.
 
-    One ``prange`` iteration per lane: numba's prange splits its range statically into
-    contiguous blocks (the chunk-size setting has no effect with the OpenMP layer), and
-    the cost of a point grows with Omega, so contiguous blocks left one thread idle for a
-    third of a sweep. The caller deals neighbouring points to different lanes.
+    One ``prange`` iteration per lane (numba's prange splits its range statically into
+    contiguous blocks; the chunk-size setting has no effect with the OpenMP layer), and
+    each lane takes the next sequence of ``queue`` (sequence numbers, the costliest
+    first) when it has finished one: a lane whose thread is slowed (another process on
+    its core) takes fewer, and no lane waits for a share fixed in advance.
     """
-    n_lanes = lane_ptr.shape[0] - 1
-    for lane in numba.prange(n_lanes):
-        _run_lane(designs, points, settings, outputs, order, seq_ptr, y_start, lane_seq,
-                  lane_ptr[lane], lane_ptr[lane + 1])
+    counter = np.zeros(1, dtype=np.int64)
+    for _lane in numba.prange(n_lanes):
+        _run_lane(designs, points, settings, outputs, order, seq_ptr, y_start, queue,
+                  counter)
 
 
 # ------------------------------------------------------------------ flow map

@@ -130,30 +130,20 @@ class EngineBatch:
         self.out = out
 
     # -------------------------------------------------------------- compiled
-    def lanes(self, n_threads: int):
-        """Sequences dealt to ``n_lanes`` lanes (one per thread): ``(lane_ptr, lane_seq)``.
+    def queue(self) -> np.ndarray:
+        """The sequences in the order the lanes take them: the costliest first.
 
-        Longest sequences first, each to the least loaded lane; sequences of one point
-        are dealt round-robin in their order (point k to lane k mod n_lanes), so that
-        neighbouring frequencies, whose cost is alike, go to different threads.
+        Sweeps by their number of points, then the independent points by their number of
+        periods (transient and the least number of windows), which grows with their cost;
+        each lane (one per thread) takes the next one when it has finished its last, so
+        the lanes end together within about one point.
         """
-        n_seq = self.seq_ptr.size - 1
-        n_lanes = max(1, min(int(n_threads), n_seq))
         length = np.diff(self.seq_ptr)
-        if np.all(length == 1):
-            lane_of = np.arange(n_seq) % n_lanes
-        else:
-            load = np.zeros(n_lanes)
-            lane_of = np.empty(n_seq, dtype=np.int64)
-            for j in np.argsort(-length, kind="stable"):
-                k = int(np.argmin(load))
-                lane_of[j] = k
-                load[k] += length[j]
-        # stable: within a lane, sequences keep their order
-        lane_seq = np.argsort(lane_of, kind="stable").astype(np.int64)
-        lane_ptr = np.zeros(n_lanes + 1, dtype=np.int64)
-        np.cumsum(np.bincount(lane_of, minlength=n_lanes), out=lane_ptr[1:])
-        return lane_ptr, lane_seq
+        first = self.order[self.seq_ptr[:-1]]
+        p = self.points
+        periods = p["n_tr"][first] + int(self.settings.min_windows) * p["P"][first]
+        # lexsort: last key first; stable within equal keys (sequence order)
+        return np.lexsort((-periods, -length)).astype(np.int64)
 
     def run_compiled(self, split_linear: bool) -> None:
         """Run the chunk in the compiled engine (:func:`._core.run_sequences`)."""
@@ -168,11 +158,13 @@ class EngineBatch:
         prm = self.params
         cfg = (int(prm.method), int(st.min_windows), int(st.max_windows), float(prm.rtol),
                float(prm.relax_max), int(prm.max_steps), float(st.window_tol_db),
-               float(st.periodic_tol))
+               float(st.periodic_tol),
+               _core.gate_settings(prm.gated))
         outs = tuple(self.out[k] for k in OUTPUT_KEYS)
-        lane_ptr, lane_seq = self.lanes(numba.get_num_threads())
+        queue = self.queue()
+        n_lanes = max(1, min(numba.get_num_threads(), queue.size))
         _core.run_sequences(designs, pts, cfg, outs, self.order, self.seq_ptr, self.y_start,
-                            lane_ptr, lane_seq)
+                            queue, n_lanes)
 
 
 def stacked_designs(designs):

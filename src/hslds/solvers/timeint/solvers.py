@@ -53,6 +53,10 @@ class EngineParameters:
         Cap of that relaxation.
     max_steps : int
         Bound on accepted plus rejected steps per point.
+    gated : bool
+        Relax only after the contraction gate has opened (and go back to the gate's
+        state, at the uniform tolerance, if the contraction then fails); False: from
+        ``t = 0`` wherever ``relax_rate > 0``.
     """
 
     method: int
@@ -63,6 +67,7 @@ class EngineParameters:
     relax_rate: np.ndarray
     relax_max: float
     max_steps: int
+    gated: bool = False
 
 
 @dataclass(frozen=True)
@@ -160,14 +165,23 @@ class Embedded54(CompiledIntegrator):
         oscillation amplitude rather than on the instantaneous value.
     relax_transient : bool
         Loosen the tolerance during the transient by ``exp(rate (t_window - t))`` (at most
-        ``relax_max``), on the argument that an error made at time t is damped by the
-        slowest linear decay rate ``rate`` before the RMS window starts. Off by default:
-        the argument holds only on a single attractor. Where the response is multistable
-        (the QZS raft near its jumps) the transient decides which steady state is reached,
-        and a loosened transient lands on another attractor (the paper's raft, l_hat =
-        0.667, vertical excitation, from rest at Omega = 0.318: -8 dB relaxed against
-        +12 dB from a tight integration). Use it only where the response is known to be
-        unique (a linear system, a monostable range).
+        ``relax_max``) from ``t = 0``, on the argument that an error made at time t is
+        damped by the slowest linear decay rate ``rate`` before the RMS window starts.
+        Off by default: the argument holds only on a single attractor. Where the response
+        is multistable (the QZS raft near its jumps) the transient decides which steady
+        state is reached, and a loosened transient lands on another attractor (the
+        paper's raft, l_hat = 0.667, vertical excitation, from rest at Omega = 0.318: -8
+        dB relaxed against +12 dB from a tight integration). Use it only where the
+        response is known to be unique (a linear system, a monostable range).
+    contraction_gate : bool
+        Loosen the tolerance (as ``relax_transient`` does, and never beyond the motion
+        of the stroboscopic state per period) only once that state is seen contracting
+        at least at the linearised decay rate, and keep the loosened run only if the
+        contraction holds to the end: where it fails, the point goes back to the gate's
+        state and runs on at the uniform tolerance, with the result of a run without the
+        gate (``run.extra["contraction_gate"]`` says which, per point). On by default
+        (ignored with ``relax_transient=True``); ``False``: the uniform tolerance
+        throughout. docs/dynamics.md gives the rule and its checks.
     relax_max : float
         Cap of that loosening factor.
     max_steps : int
@@ -182,14 +196,16 @@ class Embedded54(CompiledIntegrator):
     The default ``rtol`` was chosen by measurement so that T is within 0.01 dB of a
     DOP853 ``rtol=1e-10`` reference on the paper's raft (``benchmarks/bench_dynamics.py``,
     ``tests/test_timeint.py``, ``tests/test_bistable.py``). With the uniform tolerance
-    (``relax_transient=False``) the steady state reached is that of a tight integration
-    from the same initial state at every point tested near the jumps of the QZS raft,
-    within 0.003 in Omega of them (docs/dynamics.md lists the points and errors).
+    (``relax_transient=False``), gated or not, the steady state reached is that of a
+    tight integration from the same initial state at every point tested near the jumps
+    of the QZS raft, within 0.003 in Omega of them (docs/dynamics.md lists the points
+    and errors).
     """
 
     rtol: float = 1e-4
     atol: float | None = None
     relax_transient: bool = False
+    contraction_gate: bool = True
     relax_max: float = 100.0
     max_steps: int = 2_000_000
     split_linear: bool = True
@@ -216,19 +232,21 @@ class Embedded54(CompiledIntegrator):
                  np.repeat(np.asarray(v_scale)[:, None], 6, axis=1)], axis=1)
         else:
             atol = np.full((F, 12), float(self.atol))
-        rate = float(decay_rate) if self.relax_transient else 0.0
+        relax = bool(self.relax_transient) or bool(self.contraction_gate)
+        rate = float(decay_rate) if relax else 0.0
         return EngineParameters(
             method=self.method_code, rtol=rtol, atol=np.ascontiguousarray(atol),
             h_init=np.minimum(period / 20.0, 0.1 / omega_max), h_max=period * H_MAX_PERIODS,
             relax_rate=np.full(F, rate), relax_max=float(self.relax_max),
-            max_steps=int(self.max_steps))
+            max_steps=int(self.max_steps),
+            gated=bool(self.contraction_gate) and not bool(self.relax_transient))
 
 
 @dataclass(frozen=True)
 class Tsit5(Embedded54):
     """Adaptive Tsitouras 5(4) with 4th-order dense output, compiled.
 
-    Parameters as :class:`Embedded54` (``rtol=1e-4``, uniform tolerance).
+    Parameters as :class:`Embedded54` (``rtol=1e-4``, contraction-gated transient).
 
     Notes
     -----
@@ -250,7 +268,7 @@ class Tsit5(Embedded54):
 class DormandPrince(Embedded54):
     """Adaptive Dormand-Prince 5(4) with 4th-order dense output, compiled (ode45's method).
 
-    Parameters as :class:`Embedded54` (``rtol=1e-4``, uniform tolerance).
+    Parameters as :class:`Embedded54` (``rtol=1e-4``, contraction-gated transient).
 
     Notes
     -----

@@ -422,6 +422,11 @@ def _run(job, solver, settings, elapsed):
     lowered = job.design.lowered.get(bool(getattr(solver, "split_linear", False)))
     if lowered is not None:
         extra["kernel_axes_per_rhs"] = lowered.n_kernel_axes
+    # contraction gate per point (_core.GATE_*: 0 never opened, 1 relaxed after it, 2
+    # rolled back to it) and the time it opened [time units] (NaN: never)
+    extra["contraction_gate"] = c[:, _core.C_GATE].copy()
+    extra["gate_time"] = info[:, _core.I_TGATE].copy()
+    extra["gate_block"] = info[:, _core.I_GATE_BLOCK].copy()
     return SteadyStateRun(
         omega=job.omega, status=c[:, _core.C_STATUS].copy(), steps=c[:, _core.C_STEPS].copy(),
         rejected=c[:, _core.C_REJECTED].copy(), nfev=c[:, _core.C_NFEV].copy(),
@@ -594,7 +599,7 @@ def steady_state(system: System, excitation: Excitation, omega, *, protocol: str
         decreasing sweep (the first point starts from rest): jumps and hysteresis of the
         nonlinear response.
     solver : TimeIntegrator, optional
-        Default :class:`DormandPrince` (``rtol=1e-4``, a uniform tolerance).
+        Default :class:`DormandPrince` (``rtol=1e-4``, contraction-gated transient).
     settings : SteadyStateSettings, optional
     initial : ndarray, optional
         ``protocol="linear"``: states ``(q, q')`` at t = 0 of every point, (F, 12).
