@@ -853,7 +853,7 @@ def transmissibility(system: System, excitation: Excitation, omega, protocol: st
         hysteresis). ``"linear"``: every point from the steady state of the system
         linearised at rest (``linear_transmissibility``'s complex response).
     solver : TimeIntegrator, optional
-        ``DormandPrince(rtol, atol)`` (default: ``rtol=1e-4``, contraction-gated transient),
+        ``DormandPrince(rtol, atol)`` (default: ``rtol=1e-4``, a uniform tolerance),
         ``Tsit5(rtol, atol)``, ``RK4(steps_per_period)`` or
         ``ScipyReference(method, rtol, atol)``.
     settings : SteadyStateSettings, optional
