@@ -1234,21 +1234,21 @@ def test_a_multistable_warning_points_to_this_commands_options(tmp_path):
     assert gap > 10.0
 
 
-def test_the_remedy_a_drift_warning_names_is_an_option_that_works(tmp_path):
-    # issue 11.3: "increase max_windows" is this command's --max-windows, and following it
-    # settles the point. The paper raft at Omega 0.7604 (its grid[72]) from rest:
-    # periodic, but T still drifts after the default 16 windows
+def test_a_point_still_settling_is_rerun_with_more_windows_and_the_option_works(tmp_path):
+    # issue 11.3 / 10.1: the paper raft at Omega 0.7604 (its grid[72]) from rest is
+    # periodic, but T still drifts after the default 16 windows. The library reruns such a
+    # point with more windows itself (it used to warn "increase max_windows"), and says so;
+    # --max-windows, the option the warning named, still sets the budget
     paper = open(os.path.join(EXAMPLES_DIR, "paper_raft.toml")).read()
     path = tmp_path / "drift.toml"
     omega = float(np.linspace(0.05, 3.0, 300)[72])
     path.write_text(paper.split("[analysis.frequency]")[0]
                     + f"[analysis.frequency]\nvalues = [{omega!r}]\n")
     res = run(["transmissibility", path, "-F", "json"])
-    drift = [ln for ln in res.stderr.splitlines() if "drifting" in ln]
-    assert drift == ["warning: 1 periodic but windows still drifting (Omega 0.7604): "
-                     "increase --max-windows"]
-    assert "max_windows" not in json.loads(res.stdout)["message"]
-    assert json.loads(res.stdout)["converged_points"] == 0
+    assert "drifting" not in res.stderr
+    doc = json.loads(res.stdout)
+    assert doc["converged_points"] == 1
+    assert "(Omega 0.7604) rerun with up to 64 windows" in doc["message"]
     res = run(["transmissibility", path, "-F", "json", "--max-windows", "32"])
     assert "drifting" not in res.stderr
     doc = json.loads(res.stdout)

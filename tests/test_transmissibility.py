@@ -304,3 +304,28 @@ def test_si_system_labels_and_units_follow_the_system():
     assert T.plot(ax=ax, directions=["z"]) is ax
     colours = {ln.get_color() for ln in ax.get_lines() if "T_z" in ln.get_label()}
     assert colours == {"C2"}  # one colour per direction, linear and nonlinear alike
+
+
+def test_a_sweep_just_past_a_fold_settles_on_the_branch_that_exists():
+    # paper raft, l_hat 0.667, vertical (Eq. 14), sweep up: the upper branch ends at the
+    # HB fold 0.44703. At 0.4471 the carried state lingers near the vanished orbit for
+    # hundreds of periods: after the default 16 windows it read +17.8 dB "not periodic".
+    # The engine reruns such a point with more windows; the reference is SciPy's DOP853
+    # (rtol 1e-10) from the same state (the sweep's state after its previous point) with
+    # 256 windows allowed
+    from hslds.solvers.timeint import ScipyReference
+
+    raft = standard_system(l_hat=0.667)
+    exc = vertical_excitation()
+    g = np.linspace(0.05, 3.0, 118)
+    g = np.r_[g[g < 0.44], 0.4471]
+    res = hslds.transmissibility(raft, exc, g, protocol="sweep-up", multistability="off")
+    assert res.statuses[-1] == "converged", res.message
+    assert res.stats["rerun_with_more_windows"] >= 1 and "rerun with up to" in res.message
+    ref = hslds.transmissibility(raft, exc, g[-1:], protocol="sweep-up",
+                                 multistability="off", initial=res.run.y_end[-2],
+                                 solver=ScipyReference(method="DOP853", rtol=1e-10),
+                                 max_windows=256)
+    assert ref.statuses[0] == "converged"
+    assert abs(res.db[-1, 2] - ref.db[0, 2]) <= 0.01
+    assert res.db[-1, 2] < -15  # the isolating branch

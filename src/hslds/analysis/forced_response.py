@@ -294,7 +294,15 @@ class TransmissibilityResult(Result):
         n = self.omega.size
         nc = int(np.sum(self.converged))
         head = f"{nc} of {n} points converged to a periodic steady state"
-        return "; ".join([head, *self.warnings])
+        notes = []
+        sym = "omega" if self.units.is_si else "Omega"
+        for freqs, n_run, budget in self.run.extra.get("drift_continued", ()):
+            after = (f", and the {n_run - len(freqs)} later point(s) of the sweep from "
+                     "their state" if n_run > len(freqs) else "")
+            notes.append(f"{len(freqs)} point(s) still settling after the windows allowed "
+                         f"({sym} {_fmt_list(np.asarray(freqs))}) rerun with up to {budget}"
+                         f" windows{after}")
+        return "; ".join([head, *notes, *self.warnings])
 
     @property
     def stats(self) -> dict:
@@ -303,7 +311,9 @@ class TransmissibilityResult(Result):
         st = {"points": int(self.omega.size), "steps": int(self.steps.sum()),
               "rejected_steps": int(rej.sum()) if np.all(rej >= 0) else -1,
               "rhs_evaluations": int(self.nfev.sum()),
-              "sample_evaluations": int(self.sample_evals.sum())}
+              "sample_evaluations": int(self.sample_evals.sum()),
+              "rerun_with_more_windows": int(sum(n for _, n, _ in
+                                                 self.run.extra.get("drift_continued", ())))}
         ms = self.multistability
         if ms is not None:
             others = ms.runs[1:]
@@ -1031,6 +1041,12 @@ def transmissibility_many(systems, excitations, omega, protocol: str = "rest",
     try:
         for (k, name, _, _), run in zip(jobs, run_jobs(jobs), strict=True):
             runs[(k, name)] = run
+        # a point whose windows ran out while its state still drifted one way (past a
+        # fold) is continued with more windows, and a sweep's later points follow it
+        current = []  # interrupted now: every job's run is kept as it was
+        for k, name, p, ini in jobs:
+            runs[(k, name)], _ = _settle_drifting(runs[(k, name)], systems[k], excs[k], p,
+                                                  ini, solver, settings)
         # neighbour starts: from the final states of the asked protocol's neighbours
         extra = []
         for k in range(J):
@@ -1052,7 +1068,8 @@ def transmissibility_many(systems, excitations, omega, protocol: str = "rest",
             for (k, name, _, _), run in zip(extra, run_jobs(extra), strict=True):
                 runs[(k, name)] = run
     except Interrupted as exc:
-        for (k, name, _, _), run in zip(current, exc.partial, strict=True):
+        for (k, name, _, _), run in zip(current, exc.partial if current else (),
+                                        strict=True):
             runs.setdefault((k, name), run)
         results = _assemble(systems, jobs, runs, protocol, modes, t0)
         raise Interrupted(results[0] if _single else results, "transmissibility") from None
@@ -1060,6 +1077,114 @@ def transmissibility_many(systems, excitations, omega, protocol: str = "rest",
         if bar is not None:
             bar.close()
     return _assemble(systems, jobs, runs, protocol, modes, t0)
+
+
+#: windows over which a point's RMS must move one way to count as drifting (a state
+#: lingering near an orbit that no longer exists, just past a fold), not as non-periodic
+DRIFT_WINDOWS = 8
+#: the window budgets a drifting point is continued with, in turn (after the settings')
+DRIFT_BUDGETS = (64, 256)
+
+
+def _drifting(run) -> np.ndarray:
+    """Points whose budget of windows ran out before they settled, but which are
+    settling: periodic with windows still drifting, or not periodic with an RMS that
+    moved one way over the last :data:`DRIFT_WINDOWS` windows (every direction that
+    carries the response): a slow passage, typically just past a fold where the state
+    lingers near the orbit that no longer exists. More windows settle them. A non-periodic
+    response (quasi-periodic, chaotic) goes up and down and is left as it is."""
+    out = run.status == _core.NOT_CONVERGED
+    for i in np.flatnonzero(run.status == _core.NOT_PERIODIC):
+        n = int(run.n_windows[i])
+        if n < DRIFT_WINDOWS + 1:
+            continue
+        w = run.window_rms[i, n - DRIFT_WINDOWS - 1:n]
+        # the directions that carry the response (not round-off in an unexcited one)
+        moving = w[-1] > 1e-3 * w[-1].max()
+        if not np.any(moving):
+            continue
+        d = np.diff(w[:, moving], axis=0)
+        out[i] = bool(np.all((d > 0).all(axis=0) | (d < 0).all(axis=0)))
+    return out
+
+
+def _pad_to(a, n, axis=1):
+    if a.shape[axis] >= n:
+        return a
+    width = [(0, 0)] * a.ndim
+    width[axis] = (0, n - a.shape[axis])
+    return np.pad(a, width)
+
+
+def _splice(run, idx, new):
+    """``run`` with the points ``idx`` replaced by the points of ``new`` (same order)."""
+    from dataclasses import replace
+
+    changes = {}
+    for f in fields(run):
+        a = getattr(run, f.name)
+        b = getattr(new, f.name)
+        if not (isinstance(a, np.ndarray) and a.ndim >= 1 and a.shape[0] == run.omega.size):
+            continue
+        if a.ndim >= 2 and a.shape[1] != b.shape[1]:
+            n = max(a.shape[1], b.shape[1])
+            a, b = _pad_to(a, n), _pad_to(b, n)
+        a = a.copy()
+        a[idx] = b
+        changes[f.name] = a
+    return replace(run, **changes)
+
+
+def _settle_drifting(run, system, excitation, protocol, initial, solver, settings):
+    """Continue the drifting points of ``run`` (:func:`_drifting`) with more windows, in
+    turn :data:`DRIFT_BUDGETS`; along a sweep the rest of the sweep follows from the
+    settled state. Returns the run and the list of (frequency, windows) continued."""
+    continued = []
+    for budget in (b for b in DRIFT_BUDGETS if b > settings.max_windows):
+        drift = _drifting(run)
+        if not drift.any():
+            break
+        more = settings_with(settings, {"max_windows": budget})
+        w = run.omega
+        if protocol.startswith("sweep"):
+            order = np.argsort(w, kind="stable")
+            if protocol == "sweep-down":
+                order = order[::-1]
+            pos = int(np.flatnonzero(drift[order])[0])
+            tail = order[pos:]
+            start = initial if pos == 0 else run.y_end[order[pos - 1]]
+            new = steady_state_many([system], [excitation], [w[tail]], protocol=[protocol],
+                                    solver=solver, settings=more, initial=[start])[0]
+            # the engine orders the sweep itself: map its points back by frequency
+            back = np.argsort(np.argsort(w[tail], kind="stable"), kind="stable")
+            srt = np.argsort(new.omega, kind="stable")
+            run = _splice(run, tail, _take(new, srt[back]))
+            idx = tail
+        else:
+            idx = np.flatnonzero(drift)
+            ini = None
+            if initial is not None and np.ndim(initial) == 2:
+                ini = np.asarray(initial)[idx]
+            new = steady_state_many([system], [excitation], [w[idx]], protocol=[protocol],
+                                    solver=solver, settings=more, initial=[ini])[0]
+            run = _splice(run, idx, new)
+        continued.append((w[drift], len(idx), more.max_windows))
+        settings = more
+    if continued:
+        run.extra["drift_continued"] = [(np.asarray(f).tolist(), int(n), int(m))
+                                        for f, n, m in continued]
+    return run, continued
+
+
+def _take(run, order):
+    """The points of ``run`` in ``order``."""
+    from dataclasses import replace
+
+    changes = {f.name: getattr(run, f.name)[order] for f in fields(run)
+               if isinstance(getattr(run, f.name), np.ndarray)
+               and getattr(run, f.name).ndim >= 1
+               and getattr(run, f.name).shape[0] == run.omega.size}
+    return replace(run, **changes)
 
 
 def _assemble(systems, jobs, runs, protocol, modes, t0):
