@@ -10,7 +10,7 @@ One run measures, side by side (issue 4):
     period at that frequency), so both solve exactly the same problem and only the
     integrator differs;
 (b) ``hslds.transmissibility`` (default: compiled Dormand-Prince 5(4), attractor-safe
-    contraction-gated transient, parallel over points), every point from rest
+    uniform tolerance, parallel over points), every point from rest
     (``multistability="off"``: the same problem as the SciPy loop), on all threads and on
     one thread;
 
@@ -21,9 +21,9 @@ computed once), at the points
 that are periodic in both; non-periodic points are reported separately (T is only defined
 to its spread there, PHYSICS.md §3). Then the time to regenerate Figs. 6-13, in this
 process and in a fresh one whose numba cache starts empty (compilation included). Also,
-each measured side by side in the same run: the contraction-gated default against the
-uniform tolerance throughout (the default before it) and the relaxed transient of the
-earlier default; the cost of the multistability
+each measured side by side in the same run: the default (the uniform tolerance) against
+the opt-in contraction-gated transient and the relaxed transient of the earlier default;
+the cost of the multistability
 evidence; the engine before its bundled signature (issue 9) against now; and many
 designs in one call against a loop over them.
 
@@ -265,14 +265,14 @@ def _fmt_times(times, base):
 
 
 def _safety_cost(exc):
-    """The gated default against the uniform tolerance and the relaxed transient."""
+    """The default (uniform tolerance) against the gated and the relaxed transient."""
     import hslds
     from hslds.paper import standard_system
     from hslds.solvers.timeint import DormandPrince
 
     systems = [standard_system(l_hat, H_z=1.0) for l_hat in L_HATS]
-    solvers = {"gated (default)": DormandPrince(),
-               "uniform": DormandPrince(contraction_gate=False),
+    solvers = {"uniform (default)": DormandPrince(),
+               "gated": DormandPrince(contraction_gate=True),
                "relaxed transient": DormandPrince(relax_transient=True)}
     fns = {k: (lambda s=s: [hslds.transmissibility(x, exc, OMEGA, solver=s,
                                                    multistability="off") for x in systems])
@@ -280,12 +280,12 @@ def _safety_cost(exc):
     res = {k: f() for k, f in fns.items()}
     steps = {k: sum(r.stats["steps"] for r in v) for k, v in res.items()}
     diff = max(float(np.nanmax(np.abs(a.db - b.db)))
-               for a, b in zip(res["gated (default)"], res["uniform"], strict=True))
-    kept = sum(int(np.sum(r.run.extra["contraction_gate"] == 1)) for r in res["gated (default)"])
-    back = sum(int(np.sum(r.run.extra["contraction_gate"] == 2)) for r in res["gated (default)"])
+               for a, b in zip(res["gated"], res["uniform (default)"], strict=True))
+    kept = sum(int(np.sum(r.run.extra["contraction_gate"] == 1)) for r in res["gated"])
+    back = sum(int(np.sum(r.run.extra["contraction_gate"] == 2)) for r in res["gated"])
     times = _alternate(fns, 8)
     print("\ntransient tolerance (both sweeps, 8 alternating runs): "
-          + _fmt_times(times, "gated (default)") + "; steps "
+          + _fmt_times(times, "uniform (default)") + "; steps "
           + ", ".join(f"{k} {v}" for k, v in steps.items())
           + f"; gate kept at {kept} of {2 * OMEGA.size} points, rolled back at {back}; "
           f"max |T_gated - T_uniform| {diff:.4f} dB")

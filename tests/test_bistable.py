@@ -13,11 +13,11 @@ away), and the tight reference itself is robust there: DOP853 at rtol 1e-10 and 
 agree to 1e-8 dB at every point (measured when the points were chosen; the relaxed
 transient of the old default missed the resonant branch by 9-35 dB at four of them).
 
-The default relaxes the transient only behind its contraction gate (issue 10: speed
-without changing an attractor). At most of the points near the folds the stroboscopic
-state contracts more slowly than the linearised decay rate and the gate stays shut; the
-cases marked "gate kept" are points next to a jump where it opened and its relaxed run
-was kept, so that they test the relaxation itself (the test checks the gate's state).
+The same holds for the opt-in contraction-gated relaxation (``DormandPrince(
+contraction_gate=True)``, issue 10), run at every point too. At most points near the
+folds the stroboscopic state contracts more slowly than the linearised decay rate and
+the gate stays shut; at the case marked "gate kept" it opened next to a jump and its
+relaxed run was kept, so that it tests the relaxation itself (the test checks that).
 """
 
 import numpy as np
@@ -32,6 +32,8 @@ REFERENCE = ScipyReference("DOP853", rtol=1e-10, atol=1e-12)
 SAME_ATTRACTOR_DB = 0.01
 #: jumps: the other branch is at least this far away in T
 JUMP_DB = 3.0
+#: the opt-in gated relaxation
+GATED = DormandPrince(contraction_gate=True)
 
 
 def _T(run):
@@ -75,9 +77,9 @@ CASES = [
     # eccentric l_hat 0.7 sweeping up: T_z +19.35 dB, fold at 0.6265 (to -0.5 dB)
     ("eccentric 0.7 sweep-up", 0.7, "eccentric", "sweep-up",
      np.r_[_arange(0.25, 0.62, 0.005), _arange(0.62, 0.6265, 0.001)], 0.629),
-    # gate kept: eccentric l_hat 0.667 sweeping up in steps of 0.0025, the resonant branch
-    # (T_z +18.10 dB) to its jump at 0.58 (to +0.2 dB)
-    ("eccentric 0.667 sweep-up, gate kept", 0.667, "eccentric", "sweep-up",
+    # eccentric l_hat 0.667 sweeping up in steps of 0.0025, the resonant branch (T_z
+    # +18.10 dB) to its jump at 0.58 (to +0.2 dB; the relaxed transient is on that one)
+    ("eccentric 0.667 sweep-up 0.0025", 0.667, "eccentric", "sweep-up",
      _arange(0.25, 0.5776, 0.0025), 0.58),
     # gate kept: eccentric l_hat 0.7, steps of 0.0025, T_z +19.37 dB, jump at 0.6275
     ("eccentric 0.7 sweep-up, gate kept", 0.7, "eccentric", "sweep-up",
@@ -98,12 +100,13 @@ def _setup(l_hat, excitation):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("gated", [False, True], ids=["default", "gated"])
 @pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
-def test_default_reaches_the_attractor_of_a_tight_integration(case):
+def test_default_reaches_the_attractor_of_a_tight_integration(case, gated):
     _, l_hat, excitation, protocol, grid, beyond = case
     system, exc = _setup(l_hat, excitation)
     grid = np.asarray(grid, dtype=float)
-    default = None  # the library's default solver
+    default = GATED if gated else None  # None: the library's default solver
     run = steady_state(system, exc, grid, protocol=protocol, solver=default)
     visit = np.argsort(grid) if protocol != "sweep-down" else np.argsort(-grid)
     k = visit[-1]  # the tested point, visited last
@@ -115,8 +118,10 @@ def test_default_reaches_the_attractor_of_a_tight_integration(case):
         start = run.y_end[visit[-2]]  # the state the default carried into the point
         ref = steady_state(system, exc, w, protocol=protocol, initial=start, solver=REFERENCE)
     assert run.status[k] == 0 and ref.status[0] == 0
-    if "gate kept" in case[0]:
+    if gated and "gate kept" in case[0]:
         assert run.extra["contraction_gate"][k] == _core.GATE_KEPT
+    if not gated:
+        assert run.extra["contraction_gate"][k] == _core.GATE_NEVER
     t_default, t_ref = _T(run)[k], _T(ref)[0]
     assert np.nanmax(np.abs(t_default - t_ref)) <= SAME_ATTRACTOR_DB, (t_default, t_ref)
 
@@ -143,13 +148,13 @@ def test_a_relaxed_transient_reaches_another_attractor():
 
 
 def test_a_rolled_back_gate_gives_the_run_without_it_bit_for_bit():
-    # the vertical raft from rest at Omega 2.882: the gate opens, a later block grows and
+    # the vertical raft from rest at Omega 1.8397: the gate opens, a later block grows and
     # the point goes back to the gate's state; from there it runs at the uniform
     # tolerance, so everything but the work done is that of the ungated run
     system, exc = _setup(0.667, "vertical")
-    w = [0.05 + 144 * 2.95 / 150]
-    gated = steady_state(system, exc, w)
-    uniform = steady_state(system, exc, w, solver=DormandPrince(contraction_gate=False))
+    w = [0.05 + 91 * 2.95 / 150]
+    gated = steady_state(system, exc, w, solver=GATED)
+    uniform = steady_state(system, exc, w)
     assert gated.extra["contraction_gate"][0] == _core.GATE_ROLLED_BACK
     assert uniform.extra["contraction_gate"][0] == _core.GATE_NEVER
     for key in ("status", "n_windows", "period", "window_rms", "samples", "isolator_rms",
@@ -162,17 +167,31 @@ def test_a_rolled_back_gate_gives_the_run_without_it_bit_for_bit():
 @pytest.mark.slow
 @pytest.mark.parametrize("protocol", ["rest", "sweep-up"])
 def test_the_gate_changes_no_result_of_the_eccentric_sweep(protocol):
-    # the paper's eccentric raft over Omega 0.05-3: with the gate (the default) T is that
-    # of the uniform tolerance throughout to within the default's accuracy (0.0036 dB at
-    # most over the figures' grids, both l_hat, both excitations, all protocols, when
-    # the gate's constants were chosen), the gate was kept at most points, and it saved
-    # steps
+    # the paper's eccentric raft over Omega 0.05-3: with the gate T is that of the
+    # default (the uniform tolerance throughout) to within the default's accuracy, the
+    # gate was kept at some points, and it saved steps
     system, exc = _setup(0.667, "eccentric")
     w = np.linspace(0.05, 3.0, 40)
-    gated = steady_state(system, exc, w, protocol=protocol)
-    uniform = steady_state(system, exc, w, protocol=protocol,
-                           solver=DormandPrince(contraction_gate=False))
+    gated = steady_state(system, exc, w, protocol=protocol, solver=GATED)
+    uniform = steady_state(system, exc, w, protocol=protocol)
     assert np.array_equal(gated.status, uniform.status)
     assert np.nanmax(np.abs(_T(gated) - _T(uniform))) <= 0.005
-    assert np.sum(gated.extra["contraction_gate"] == _core.GATE_KEPT) >= 0.6 * w.size
-    assert gated.steps.sum() < 0.93 * uniform.steps.sum()
+    assert np.sum(gated.extra["contraction_gate"] == _core.GATE_KEPT) >= 0.2 * w.size
+    assert gated.steps.sum() < uniform.steps.sum()
+
+
+def test_the_gate_stays_shut_where_the_strobed_state_stalls():
+    # a design off the paper's (l_hat 0.755, H_z 0.423), vertical force, sweeping up to
+    # Omega 0.65 just past a jump: the strobed state contracts twice, then stalls; a gate
+    # opened there (after two shrinking blocks, as first tried) let the relaxed run's
+    # windows agree by chance while the state still moved, 0.038 dB from DOP853 (the
+    # uniform run: 1e-4 dB). With three shrinking blocks in a row required it stays shut
+    system = standard_system(l_hat=0.7552483009189674, H_z=0.42332644897257565)
+    exc = vertical_excitation()
+    w = np.linspace(0.05, 3.0, 60)[:13]
+    assert abs(w[-1] - 0.65) < 1e-12
+    start = steady_state(system, exc, w[:-1], protocol="sweep-up").y_end[-1]
+    gated = steady_state(system, exc, w[-1:], protocol="sweep-up", initial=start, solver=GATED)
+    ref = steady_state(system, exc, w[-1:], protocol="sweep-up", initial=start, solver=REFERENCE)
+    assert gated.extra["contraction_gate"][0] != _core.GATE_KEPT
+    assert np.nanmax(np.abs(_T(gated)[0] - _T(ref)[0])) <= SAME_ATTRACTOR_DB

@@ -35,8 +35,8 @@ from ..solvers.timeint import DormandPrince, SteadyStateSettings
 __all__ = ["onset_frequency", "OnsetFrequency", "REFINEMENT_SOLVER", "REFINEMENT_TOL_DB",
            "REFINEMENT_MAX_WINDOWS"]
 
-#: the default refinement solver: a uniform tolerance (no transient relaxation, not even
-#: the default's contraction-gated one: the refinement runs at the basin edges) and 100x
+#: the default refinement solver: a uniform tolerance (no transient relaxation, neither
+#: from t = 0 nor contraction-gated: the refinement runs at the basin edges) and 100x
 #: tighter than the default
 REFINEMENT_SOLVER = DormandPrince(rtol=1e-6, relax_transient=False, contraction_gate=False)
 #: the steady-state tolerance [dB] of the refinement runs

@@ -61,11 +61,14 @@ GATE_ROLLED_BACK = 2  #: the gate opened, the contraction failed: rerun from the
 #:                       state at the uniform tolerance (as if it had never opened)
 GATE_BLOCK_MIN = 3
 #: the gate opens at the end of a block at most GATE_OPEN large (per-period motion at
-#: most the amplitude of the orbit) that is the second in a row to shrink, each by at
-#: least exp(-GATE_RATE rate t_block) (rate: the slowest linearised decay rate); it does
-#: not open where fewer than two blocks would remain before the windows
+#: most the amplitude of the orbit) that is the GATE_CONFIRM-th in a row to shrink, each
+#: by at least exp(-GATE_RATE rate t_block) (rate: the slowest linearised decay rate);
+#: it does not open where fewer than two blocks would remain before the windows. (With
+#: two in a row a design off the paper's, l_hat 0.755, H_z 0.423, stalled after the
+#: gate and its relaxed run stopped 0.038 dB off: tests/test_bistable.py)
 GATE_OPEN = 1.0
 GATE_RATE = 1.0
+GATE_CONFIRM = 3
 #: after the gate the relaxation factor is at most GATE_BUDGET times the smallest block
 #: since the gate over rtol (the local error tolerance stays below the motion per
 #: period); the gate does not open where that allows less than a factor 2
@@ -80,9 +83,9 @@ GATE_NOISE = 10.0
 def gate_settings(on: bool) -> np.ndarray:
     """The gate's entry of the settings bundle (all zero: no gate)."""
     if not on:
-        return np.zeros(5)
-    return np.array([GATE_OPEN, GATE_RATE, GATE_BUDGET, GATE_GROWTH, GATE_BLOCK_MIN],
-                    dtype=float)
+        return np.zeros(6)
+    return np.array([GATE_OPEN, GATE_RATE, GATE_BUDGET, GATE_GROWTH, GATE_BLOCK_MIN,
+                     GATE_CONFIRM], dtype=float)
 
 # ------------------------------------------------- Dormand-Prince 5(4) tableau
 # Dormand & Prince (1980); dense output coefficients as in Hairer, Norsett & Wanner,
@@ -518,7 +521,7 @@ def integrate_point(rhs, full, point, settings, out, y0):
      conv_rate, relax_rate) = point
     (method, n_win_min, n_win_max, rtol, relax_max, max_steps, tol_db, periodic_tol,
      gate) = settings
-    gate_open, gate_rate, gate_budget, gate_growth, gate_block_min = gate
+    gate_open, gate_rate, gate_budget, gate_growth, gate_block_min, gate_confirm = gate
     counts, win_rms, samples, iso_rms, iso_peak, strobe, state_rms, y_end, info = out
 
     period = 2.0 * math.pi / omega
@@ -589,7 +592,7 @@ def integrate_point(rhs, full, point, settings, out, y0):
     n_blocks = 0
     blk = 0.0
     blk_prev = np.inf
-    ratio_prev = np.inf
+    n_shrink = 0                         # blocks in a row that shrank by contr
     blk_min = np.inf
     z_prev = np.empty(12)
     for c in range(12):
@@ -741,13 +744,16 @@ def integrate_point(rhs, full, point, settings, out, y0):
             blk = max(blk, dz)
             n_blk += 1
             if n_blk == nb:
+                if blk_prev < np.inf and blk <= contr * blk_prev:
+                    n_shrink += 1
+                else:
+                    n_shrink = 0
                 if gate == 0:
                     if t_new + 2.0 * nb * period > t_w0:
                         # too late: the relaxation would not be checked over two blocks
                         # before the windows (and would save little)
                         gate = 2
-                    elif (n_blocks >= 2 and blk <= gate_open and blk <= contr * blk_prev
-                          and ratio_prev <= contr and not last):
+                    elif n_shrink >= gate_confirm and blk <= gate_open and not last:
                         if gate_budget * blk < 2.0 * rtol:
                             # contracted too far already for a relaxation to pay
                             gate = 2
@@ -763,7 +769,6 @@ def integrate_point(rhs, full, point, settings, out, y0):
                 else:
                     blk_min = min(blk_min, blk)
                     fac_cap = max(gate_budget * blk_min / rtol, 1.0)
-                ratio_prev = blk / blk_prev if blk_prev > 0.0 else np.inf
                 blk_prev = blk
                 blk = 0.0
                 n_blk = 0

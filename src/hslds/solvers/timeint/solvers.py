@@ -179,9 +179,12 @@ class Embedded54(CompiledIntegrator):
         at least at the linearised decay rate, and keep the loosened run only if the
         contraction holds to the end: where it fails, the point goes back to the gate's
         state and runs on at the uniform tolerance, with the result of a run without the
-        gate (``run.extra["contraction_gate"]`` says which, per point). On by default
-        (ignored with ``relax_transient=True``); ``False``: the uniform tolerance
-        throughout. docs/dynamics.md gives the rule and its checks.
+        gate (``run.extra["contraction_gate"]`` says which, per point). Off by default
+        (the uniform tolerance throughout): it saves 4-13 % of the steps and changed no
+        attractor in the checks of docs/dynamics.md, but as first tried (two shrinking
+        blocks) it let a relaxed run stop 0.038 dB off where the strobed state stalled,
+        and the present rule is checked on fewer cases than the default. Ignored with
+        ``relax_transient=True``.
     relax_max : float
         Cap of that loosening factor.
     max_steps : int
@@ -205,7 +208,7 @@ class Embedded54(CompiledIntegrator):
     rtol: float = 1e-4
     atol: float | None = None
     relax_transient: bool = False
-    contraction_gate: bool = True
+    contraction_gate: bool = False
     relax_max: float = 100.0
     max_steps: int = 2_000_000
     split_linear: bool = True
@@ -246,7 +249,7 @@ class Embedded54(CompiledIntegrator):
 class Tsit5(Embedded54):
     """Adaptive Tsitouras 5(4) with 4th-order dense output, compiled.
 
-    Parameters as :class:`Embedded54` (``rtol=1e-4``, contraction-gated transient).
+    Parameters as :class:`Embedded54` (``rtol=1e-4``, uniform tolerance).
 
     Notes
     -----
@@ -268,7 +271,7 @@ class Tsit5(Embedded54):
 class DormandPrince(Embedded54):
     """Adaptive Dormand-Prince 5(4) with 4th-order dense output, compiled (ode45's method).
 
-    Parameters as :class:`Embedded54` (``rtol=1e-4``, contraction-gated transient).
+    Parameters as :class:`Embedded54` (``rtol=1e-4``, uniform tolerance).
 
     Notes
     -----

@@ -599,7 +599,7 @@ def steady_state(system: System, excitation: Excitation, omega, *, protocol: str
         decreasing sweep (the first point starts from rest): jumps and hysteresis of the
         nonlinear response.
     solver : TimeIntegrator, optional
-        Default :class:`DormandPrince` (``rtol=1e-4``, contraction-gated transient).
+        Default :class:`DormandPrince` (``rtol=1e-4``, a uniform tolerance).
     settings : SteadyStateSettings, optional
     initial : ndarray, optional
         ``protocol="linear"``: states ``(q, q')`` at t = 0 of every point, (F, 12).
