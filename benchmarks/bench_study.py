@@ -1,10 +1,10 @@
 """Parameter-study benchmark (issue 13): the study machinery against the raw engine, Dask
 against local, and 10^5 points of the eccentric paper raft with their peak memory.
 
-(1) Throughput, the same 1000 points (40 designs of the paper raft x 25 Omega, eccentric
+(1) Throughput, the same 10^4 points (400 designs of the paper raft x 25 Omega, eccentric
     excitation, Eq. 15, every point from rest, no multistability check), measured
     interleaved and repeated in this run:
-    raw     the batched engine as a user calls it: the 40 Systems built, then one
+    raw     the batched engine as a user calls it: the 400 Systems built, then one
             ``transmissibility_many`` call (no study machinery);
     loop    a loop of ``hslds.transmissibility`` calls, one per design (for scale: what
             the study ran before the batched engine);
@@ -46,8 +46,11 @@ import numpy as np
 
 REPEATS = int(os.environ.get("HSLDS_BENCH_STUDY_REPEATS", 5))
 SCALE_REPEATS = int(os.environ.get("HSLDS_BENCH_STUDY_SCALE_REPEATS", 1))
-L_HATS = np.linspace(0.667, 1.0, 8)
-H_ZS = np.linspace(0.5, 2.0, 5)
+# 10^4 points, about 5 s per run: with the 1000 points (0.5 s) of an earlier version the
+# fixed cost of a study (Dask's task round trips, the store's metadata) was a third of a
+# run, which says nothing about a study worth distributing
+L_HATS = np.linspace(0.667, 1.0, 40)
+H_ZS = np.linspace(0.5, 2.0, 10)
 OMEGA = np.linspace(0.05, 3.0, 25)
 
 
