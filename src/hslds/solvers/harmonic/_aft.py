@@ -220,17 +220,7 @@ def balance(Z, omega, E, P, CT, ST, B, kind, params, damp, M, C, F, dF, R, A, ja
                         A[rs, cc] = -(ami + api)
                         A[rs, cs] = amr - apr
     # mass and damping blocks (q' = Omega dq/dtheta)
-    for k in range(1, H + 1):
-        rc = (2 * k - 1) * 6
-        rs = 2 * k * 6
-        mk = -w2 * k * k
-        dk = omega * k
-        for c in range(6):
-            for r in range(6):
-                A[rc + r, rc + c] += mk * M[r, c]
-                A[rs + r, rs + c] += mk * M[r, c]
-                A[rc + r, rs + c] += dk * C[r, c]
-                A[rs + r, rc + c] -= dk * C[r, c]
+    add_linear_blocks(A, M, C, omega, H)
     # dR/dOmega: -2 Omega k^2 M Z + C (d/dtheta Z) - dF
     for j in range(nb):
         k = (j + 1) // 2
