@@ -1082,6 +1082,9 @@ def transmissibility_many(systems, excitations, omega, protocol: str = "rest",
 #: windows over which a point's RMS must move one way to count as drifting (a state
 #: lingering near an orbit that no longer exists, just past a fold), not as non-periodic
 DRIFT_WINDOWS = 8
+#: the last windows that must agree ten times better than all of them for a point that
+#: settled late in its budget
+SETTLED_WINDOWS = 4
 #: the window budgets a drifting point is continued with, in turn (after the settings')
 DRIFT_BUDGETS = (64, 256)
 
@@ -1089,8 +1092,9 @@ DRIFT_BUDGETS = (64, 256)
 def _drifting(run) -> np.ndarray:
     """Points whose budget of windows ran out before they settled, but which are
     settling: periodic with windows still drifting, or not periodic with an RMS that
-    moved one way over the last :data:`DRIFT_WINDOWS` windows (every direction that
-    carries the response): a slow passage, typically just past a fold where the state
+    moved one way over the last :data:`DRIFT_WINDOWS` windows or whose last
+    :data:`SETTLED_WINDOWS` agree ten times better than all after the first (every
+    direction that carries the response): a slow passage, typically just past a fold where the state
     lingers near the orbit that no longer exists. More windows settle them. A non-periodic
     response (quasi-periodic, chaotic) goes up and down and is left as it is."""
     out = run.status == _core.NOT_CONVERGED
@@ -1104,7 +1108,14 @@ def _drifting(run) -> np.ndarray:
         if not np.any(moving):
             continue
         d = np.diff(w[:, moving], axis=0)
-        out[i] = bool(np.all((d > 0).all(axis=0) | (d < 0).all(axis=0)))
+        monotone = np.all((d > 0).all(axis=0) | (d < 0).all(axis=0))
+        # or a transient that ended inside the budget: the last windows agree far better
+        # than the windows after the first do (a stationary non-periodic response spreads
+        # alike throughout)
+        every = run.window_rms[i, 1:n][:, moving]
+        tail = every[-SETTLED_WINDOWS:]
+        settled = np.all(np.ptp(tail, axis=0) < 0.1 * np.ptp(every, axis=0))
+        out[i] = bool(monotone or settled)
     return out
 
 
@@ -1116,22 +1127,29 @@ def _pad_to(a, n, axis=1):
     return np.pad(a, width)
 
 
-def _splice(run, idx, new):
-    """``run`` with the points ``idx`` replaced by the points of ``new`` (same order)."""
+def _point_arrays(run):
+    """The names of ``run``'s per-point arrays (first axis: its frequencies)."""
+    return [f.name for f in fields(run)
+            if isinstance(getattr(run, f.name), np.ndarray)
+            and getattr(run, f.name).ndim >= 1
+            and getattr(run, f.name).shape[0] == run.omega.size]
+
+
+def _splice(run, idx, new, order=None):
+    """``run`` with the points ``idx`` replaced by the points ``order`` of ``new`` (all of
+    them, in their order, by default); arrays sized by the window budget are padded."""
     from dataclasses import replace
 
     changes = {}
-    for f in fields(run):
-        a = getattr(run, f.name)
-        b = getattr(new, f.name)
-        if not (isinstance(a, np.ndarray) and a.ndim >= 1 and a.shape[0] == run.omega.size):
-            continue
+    for name in _point_arrays(run):
+        a = getattr(run, name)
+        b = getattr(new, name) if order is None else getattr(new, name)[order]
         if a.ndim >= 2 and a.shape[1] != b.shape[1]:
             n = max(a.shape[1], b.shape[1])
             a, b = _pad_to(a, n), _pad_to(b, n)
         a = a.copy()
         a[idx] = b
-        changes[f.name] = a
+        changes[name] = a
     return replace(run, **changes)
 
 
@@ -1158,7 +1176,7 @@ def _settle_drifting(run, system, excitation, protocol, initial, solver, setting
             # the engine orders the sweep itself: map its points back by frequency
             back = np.argsort(np.argsort(w[tail], kind="stable"), kind="stable")
             srt = np.argsort(new.omega, kind="stable")
-            run = _splice(run, tail, _take(new, srt[back]))
+            run = _splice(run, tail, new, srt[back])
             idx = tail
         else:
             idx = np.flatnonzero(drift)
@@ -1174,17 +1192,6 @@ def _settle_drifting(run, system, excitation, protocol, initial, solver, setting
         run.extra["drift_continued"] = [(np.asarray(f).tolist(), int(n), int(m))
                                         for f, n, m in continued]
     return run, continued
-
-
-def _take(run, order):
-    """The points of ``run`` in ``order``."""
-    from dataclasses import replace
-
-    changes = {f.name: getattr(run, f.name)[order] for f in fields(run)
-               if isinstance(getattr(run, f.name), np.ndarray)
-               and getattr(run, f.name).ndim >= 1
-               and getattr(run, f.name).shape[0] == run.omega.size}
-    return replace(run, **changes)
 
 
 def _assemble(systems, jobs, runs, protocol, modes, t0):

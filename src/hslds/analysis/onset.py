@@ -32,8 +32,7 @@ import numpy as np
 from ..results import Result, contract_attrs
 from ..solvers.timeint import DormandPrince, SteadyStateSettings
 
-__all__ = ["onset_frequency", "OnsetFrequency", "REFINEMENT_SOLVER", "REFINEMENT_TOL_DB",
-           "REFINEMENT_MAX_WINDOWS"]
+__all__ = ["onset_frequency", "OnsetFrequency", "REFINEMENT_SOLVER", "REFINEMENT_TOL_DB"]
 
 #: the default refinement solver: a uniform tolerance (no transient relaxation, neither
 #: from t = 0 nor contraction-gated: the refinement runs at the basin edges) and 100x
@@ -41,13 +40,6 @@ __all__ = ["onset_frequency", "OnsetFrequency", "REFINEMENT_SOLVER", "REFINEMENT
 REFINEMENT_SOLVER = DormandPrince(rtol=1e-6, relax_transient=False, contraction_gate=False)
 #: the steady-state tolerance [dB] of the refinement runs
 REFINEMENT_TOL_DB = 1e-3
-#: the most RMS windows per refinement point: just past a fold a sweep's state lingers
-#: near the vanished orbit (its ghost) for hundreds of periods; with the steady state's
-#: 16 windows such points end "not periodic" at T >= 0 and the sweep's onset lands up to
-#: 6e-4 past the fold (paper raft, l_hat 0.667, sweep up: 0.447605 against the fold
-#: 0.44703); with 256 the state settles on the branch that exists (0.447044). Points that
-#: converge stop early, so the cost is only at those points.
-REFINEMENT_MAX_WINDOWS = 256
 _DIRS = ("x", "y", "z")
 
 
@@ -190,8 +182,9 @@ def onset_frequency(system, excitation, result, *, direction="z", level_db=0.0,
         The level [dB] (0: where the isolator starts to isolate).
     solver, settings :
         The refinement solver and its steady-state settings (default
-        :data:`REFINEMENT_SOLVER`, ``tol_db`` = :data:`REFINEMENT_TOL_DB`, ``max_windows``
-        = :data:`REFINEMENT_MAX_WINDOWS`).
+        :data:`REFINEMENT_SOLVER`, ``tol_db`` = :data:`REFINEMENT_TOL_DB`). Points that
+        ran out of windows while still settling (just past a fold) are rerun with more
+        by :func:`hslds.analysis.transmissibility` itself.
     refinements, points : int
         Rounds of refinement and points per round inside the current bracket; the final
         bracket is ``(points + 1) ** refinements`` times narrower than the grid's.
@@ -241,9 +234,7 @@ def onset_frequency(system, excitation, result, *, direction="z", level_db=0.0,
         raise ValueError(f"parameter 'verify_offset' = {verify_offset!r}: must be > 0")
     d = _DIRS.index(direction)
     solver = REFINEMENT_SOLVER if solver is None else solver
-    if settings is None:
-        settings = SteadyStateSettings(tol_db=REFINEMENT_TOL_DB,
-                                       max_windows=REFINEMENT_MAX_WINDOWS)
+    settings = SteadyStateSettings(tol_db=REFINEMENT_TOL_DB) if settings is None else settings
     protocol = result.protocol
     sweep = protocol.startswith("sweep")
     down = protocol == "sweep-down"

@@ -217,6 +217,22 @@ def _band(band, name="band") -> tuple:
     return lo, hi
 
 
+def _band_grid(band, points) -> np.ndarray:
+    """``points`` equally spaced frequencies over ``band`` (an integer >= 2)."""
+    if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points < 2:
+        raise ValueError(f"parameter 'points' = {points!r}: must be an integer >= 2")
+    return np.linspace(band[0], band[1], int(points))
+
+
+def _protocols(protocols) -> tuple:
+    """One protocol name or several, as a non-empty tuple of known names."""
+    protocols = (protocols,) if isinstance(protocols, str) else tuple(protocols)
+    if not protocols or any(p not in PROTOCOL_NAMES for p in protocols):
+        raise ValueError(f"parameter 'protocols' = {protocols!r}: must be protocols from "
+                         f"{PROTOCOL_NAMES}")
+    return protocols
+
+
 # ------------------------------------------------------------------ transmissibility
 PROTOCOL_NAMES = ("rest", "linear", "sweep-up", "sweep-down")
 
@@ -234,17 +250,12 @@ class BandTransmissibility(DesignFunction):
         if statistic not in ("max", "mean"):
             raise ValueError(f"parameter 'statistic' = {statistic!r}: must be 'max' or 'mean'")
         self.statistic = statistic
-        if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points < 2:
-            raise ValueError(f"parameter 'points' = {points!r}: must be an integer >= 2")
-        self.omega = np.linspace(self.band[0], self.band[1], int(points))
+        self.omega = _band_grid(self.band, points)
         if method not in ("time", "linear", "hb"):
             raise ValueError(f"parameter 'method' = {method!r}: must be 'time' (time "
                              "integration), 'linear' or 'hb' (harmonic balance)")
         self.method = method
-        protocols = (protocols,) if isinstance(protocols, str) else tuple(protocols)
-        if not protocols or any(p not in PROTOCOL_NAMES for p in protocols):
-            raise ValueError(f"parameter 'protocols' = {protocols!r}: must be protocols from "
-                             f"{PROTOCOL_NAMES}")
+        protocols = _protocols(protocols)
         if method != "time" and protocols != ("rest",):
             raise ValueError(f"parameter 'protocols' = {protocols!r} with method {method!r}: "
                              "protocols apply to time integration only")
@@ -717,9 +728,7 @@ class Stroke(_Inclination):
                  make_system, method="time", protocols=("rest",), time_options=None):
         super().__init__(None, rules, rated_load, heel_axis, sequence, make_system)
         self.band = _band(band)
-        if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points < 2:
-            raise ValueError(f"parameter 'points' = {points!r}: must be an integer >= 2")
-        self.omega = np.linspace(self.band[0], self.band[1], int(points))
+        self.omega = _band_grid(self.band, points)
         self.excitation = excitation
         self.axes = _axes(axes)
         if method not in ("time", "linear"):
@@ -727,10 +736,7 @@ class Stroke(_Inclination):
                              "deflection of the steady-state time integration) or 'linear' "
                              "(the amplitude of the system linearised at rest)")
         self.method = method
-        protocols = (protocols,) if isinstance(protocols, str) else tuple(protocols)
-        if not protocols or any(p not in PROTOCOL_NAMES for p in protocols):
-            raise ValueError(f"parameter 'protocols' = {protocols!r}: must be protocols from "
-                             f"{PROTOCOL_NAMES}")
+        protocols = _protocols(protocols)
         self.time_options = dict(time_options or {})
         if method == "linear" and (protocols != ("rest",) or self.time_options):
             raise ValueError(f"parameter 'protocols' = {protocols!r} or time-integration "

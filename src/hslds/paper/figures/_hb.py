@@ -100,7 +100,8 @@ def _shared(key, compute):
         os.close(fd)
 
 
-def _excitation(name):
+def excitation_named(name):
+    """The paper's excitation: "vertical" (Eq. 14), else the eccentric one (Eq. 15)."""
     from ..raft import eccentric_excitation, vertical_excitation
 
     return vertical_excitation() if name == "vertical" else eccentric_excitation()
@@ -122,7 +123,7 @@ def hb_branches(cases, excitation: str, omega, at=None):
             def compute(lv=lv, h=h, dr=dr, pts=pts):
                 try:
                     res = harmonic_balance(standard_system(l_hat=lv, H_z=h, D_r=dr),
-                                           _excitation(excitation), (hi, lo),
+                                           excitation_named(excitation), (hi, lo),
                                            at=pts or None, tol_db=HB_TOL_DB,
                                            max_harmonics=HB_MAX_HARMONICS)
                     if res.omega.size == 0:
@@ -230,7 +231,7 @@ def verify_rows(ds, branches, cases, excitation: str, curve_dim, solver, setting
                 continue
             system = standard_system(*cases[k])
             for j in stable:
-                r = transmissibility(system, _excitation(excitation), [float(w[i])],
+                r = transmissibility(system, excitation_named(excitation), [float(w[i])],
                                      protocol="sweep-up", solver=solver, settings=settings,
                                      initial=b.initial_state(int(j)), multistability="off")
                 rows.append({**base, "hb_T": np.asarray(b.db[j], float),

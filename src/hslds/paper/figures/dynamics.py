@@ -155,8 +155,9 @@ def _key(l_hat, H_z, D_r, exc, omega, protocol, solver, settings):
             repr(solver), repr(settings))
 
 
-def _excitation(name):
-    return vertical_excitation() if name == "vertical" else eccentric_excitation()
+#: the paper's excitation by name ("vertical": Eq. 14, else eccentric: Eq. 15), one helper
+#: for the curves and the HB branches
+_excitation = _hb.excitation_named
 
 
 def _compute(job):
