@@ -9,7 +9,7 @@ One run measures, side by side (issue 4):
     the RMS over the same final window, sampled at the same phases (hslds's samples per
     period at that frequency), so both solve exactly the same problem and only the
     integrator differs;
-(b) ``hslds.transmissibility`` (default: compiled Dormand-Prince 5(4), attractor-safe
+(b) ``hslds.transmissibility`` (default: compiled Dormand-Prince 8(5,3), attractor-safe
     uniform tolerance, parallel over points), every point from rest
     (``multistability="off"``: the same problem as the SciPy loop), on all threads and on
     one thread;
@@ -21,8 +21,9 @@ computed once), at the points
 that are periodic in both; non-periodic points are reported separately (T is only defined
 to its spread there, PHYSICS.md §3). Then the time to regenerate Figs. 6-13, in this
 process and in a fresh one whose numba cache starts empty (compilation included). Also,
-each measured side by side in the same run: the default (the uniform tolerance) against
-the opt-in contraction-gated transient and the relaxed transient of the earlier default;
+each measured side by side in the same run: the default against the Dormand-Prince 5(4)
+default before it, the opt-in contraction-gated transient and the relaxed transient of
+an earlier default;
 the cost of the multistability
 evidence; the engine before its bundled signature (issue 9) against now; and many
 designs in one call against a loop over them.
@@ -265,28 +266,32 @@ def _fmt_times(times, base):
 
 
 def _safety_cost(exc):
-    """The default (uniform tolerance) against the gated and the relaxed transient."""
+    """The default against the 5(4) default before it (uniform tolerance), its opt-in
+    gated transient and the relaxed transient of an earlier default."""
     import hslds
     from hslds.paper import standard_system
-    from hslds.solvers.timeint import DormandPrince
+    from hslds.solvers.timeint import DormandPrince, DormandPrince853
 
     systems = [standard_system(l_hat, H_z=1.0) for l_hat in L_HATS]
-    solvers = {"uniform (default)": DormandPrince(),
-               "gated": DormandPrince(contraction_gate=True),
-               "relaxed transient": DormandPrince(relax_transient=True)}
+    solvers = {"DOP853 (default)": DormandPrince853(),
+               "5(4) uniform (the default before)": DormandPrince(),
+               "5(4) gated": DormandPrince(contraction_gate=True),
+               "5(4) relaxed transient": DormandPrince(relax_transient=True)}
     fns = {k: (lambda s=s: [hslds.transmissibility(x, exc, OMEGA, solver=s,
                                                    multistability="off") for x in systems])
            for k, s in solvers.items()}
     res = {k: f() for k, f in fns.items()}
     steps = {k: sum(r.stats["steps"] for r in v) for k, v in res.items()}
+    nfev = {k: sum(int(r.stats["rhs_evaluations"]) for r in v) for k, v in res.items()}
+    base = "5(4) uniform (the default before)"
     diff = max(float(np.nanmax(np.abs(a.db - b.db)))
-               for a, b in zip(res["gated"], res["uniform (default)"], strict=True))
-    kept = sum(int(np.sum(r.run.extra["contraction_gate"] == 1)) for r in res["gated"])
-    back = sum(int(np.sum(r.run.extra["contraction_gate"] == 2)) for r in res["gated"])
+               for a, b in zip(res["5(4) gated"], res[base], strict=True))
+    kept = sum(int(np.sum(r.run.extra["contraction_gate"] == 1)) for r in res["5(4) gated"])
+    back = sum(int(np.sum(r.run.extra["contraction_gate"] == 2)) for r in res["5(4) gated"])
     times = _alternate(fns, 8)
-    print("\ntransient tolerance (both sweeps, 8 alternating runs): "
-          + _fmt_times(times, "uniform (default)") + "; steps "
-          + ", ".join(f"{k} {v}" for k, v in steps.items())
+    print("\nmethod and transient tolerance (both sweeps, 8 alternating runs): "
+          + _fmt_times(times, base) + "; steps (right-hand-side evaluations) "
+          + ", ".join(f"{k} {v} ({nfev[k]})" for k, v in steps.items())
           + f"; gate kept at {kept} of {2 * OMEGA.size} points, rolled back at {back}; "
           f"max |T_gated - T_uniform| {diff:.4f} dB")
 
@@ -317,6 +322,7 @@ def _engine_before_bundling():
 
     import hslds
     from hslds.paper import eccentric_excitation, standard_system
+    from hslds.solvers.timeint import DormandPrince
 
     root = Path(__file__).resolve().parent.parent
     with tempfile.TemporaryDirectory() as tmp:
@@ -336,9 +342,11 @@ def _engine_before_bundling():
             new_sys = [standard_system(l, H_z=1.0) for l in L_HATS]
             old_sys = [before_paper.standard_system(l, H_z=1.0) for l in L_HATS]
             new_exc, old_exc = eccentric_excitation(), before_paper.eccentric_excitation()
+            # the same method both: the Dormand-Prince 5(4) default of then
+            dp5 = DormandPrince()
             fns = {"before": lambda: [hslds_before.transmissibility(s, old_exc, OMEGA)
                                       for s in old_sys],
-                   "now": lambda: [hslds.transmissibility(s, new_exc, OMEGA,
+                   "now": lambda: [hslds.transmissibility(s, new_exc, OMEGA, solver=dp5,
                                                           multistability="off")
                                    for s in new_sys]}
             t0 = time.perf_counter()

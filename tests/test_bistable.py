@@ -2,7 +2,7 @@
 
 Issue 10 item 1. The QZS raft (paper Table 1, l_hat = 0.667 and 0.7) has coexisting
 steady states near its jumps, so the transient decides which one a run reaches. At
-every point below the default solver (:class:`DormandPrince`) must land on the attractor that
+every point below the default solver (:class:`DormandPrince853`) must land on the attractor that
 SciPy's DOP853 at rtol 1e-10 reaches *from the same initial state*: from rest, or, along
 a sweep, from the state carried from the previous point of the default's own sweep
 (given to the reference through ``initial=``).
@@ -32,8 +32,10 @@ REFERENCE = ScipyReference("DOP853", rtol=1e-10, atol=1e-12)
 SAME_ATTRACTOR_DB = 0.01
 #: jumps: the other branch is at least this far away in T
 JUMP_DB = 3.0
-#: the opt-in gated relaxation
+#: the opt-in gated relaxation, as measured: on the Dormand-Prince 5(4) pair, and that
+#: pair at the uniform tolerance, the run it must reproduce where the gate does not act
 GATED = DormandPrince(contraction_gate=True)
+UNGATED = DormandPrince()
 
 
 def _T(run):
@@ -93,15 +95,36 @@ CASES = [
 ]
 
 
+#: closer still, where the Dormand-Prince 5(4) default before DOP853 failed (measured:
+#: 0.016 dB off at 0.4776, 0.011 dB at 0.5135, not settled at 0.6265 where the reference
+#: had); checked for the default only. (Not here: 0.6845 on the eccentric l_hat 0.667
+#: sweep up, where the passage by the jump is so slow that both runs end at the edge of
+#: the window budget, the status hanging on 1e-6 dB of residual; the default is 0.004 dB
+#: from the reference there, and transmissibility continues it with more windows.)
+CLOSER = [
+    # from rest, 0.0006 below the basin edge at 0.4782 (+17.4 dB)
+    ("vertical 0.7 rest, 0.0006 from the edge", 0.7, "vertical", "rest", [0.4776], 0.4795),
+    # sweeping up onto the fold at 0.5135 itself
+    ("vertical 0.7 sweep-up to the fold", 0.7, "vertical", "sweep-up",
+     np.r_[_arange(0.25, 0.50, 0.01), _arange(0.50, 0.5136, 0.0005)], 0.515),
+    # eccentric l_hat 0.7, sweeping up onto the fold at 0.6265
+    ("eccentric 0.7 sweep-up to the fold", 0.7, "eccentric", "sweep-up",
+     np.r_[_arange(0.25, 0.62, 0.005), _arange(0.62, 0.62651, 0.0005)], 0.629),
+]
+
+
 def _setup(l_hat, excitation):
     if excitation == "vertical":
         return standard_system(l_hat=l_hat), vertical_excitation()
     return standard_system(l_hat=l_hat, H_z=1.0), eccentric_excitation()
 
 
+_RUNS = ([(c, g) for c in CASES for g in (False, True)] + [(c, False) for c in CLOSER])
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("gated", [False, True], ids=["default", "gated"])
-@pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
+@pytest.mark.parametrize("case, gated", _RUNS,
+                         ids=[f"{c[0]}-{'gated' if g else 'default'}" for c, g in _RUNS])
 def test_default_reaches_the_attractor_of_a_tight_integration(case, gated):
     _, l_hat, excitation, protocol, grid, beyond = case
     system, exc = _setup(l_hat, excitation)
@@ -154,7 +177,7 @@ def test_a_rolled_back_gate_gives_the_run_without_it_bit_for_bit():
     system, exc = _setup(0.667, "vertical")
     w = [0.05 + 91 * 2.95 / 150]
     gated = steady_state(system, exc, w, solver=GATED)
-    uniform = steady_state(system, exc, w)
+    uniform = steady_state(system, exc, w, solver=UNGATED)
     assert gated.extra["contraction_gate"][0] == _core.GATE_ROLLED_BACK
     assert uniform.extra["contraction_gate"][0] == _core.GATE_NEVER
     for key in ("status", "n_windows", "period", "window_rms", "samples", "isolator_rms",
@@ -167,13 +190,13 @@ def test_a_rolled_back_gate_gives_the_run_without_it_bit_for_bit():
 @pytest.mark.slow
 @pytest.mark.parametrize("protocol", ["rest", "sweep-up"])
 def test_the_gate_changes_no_result_of_the_eccentric_sweep(protocol):
-    # the paper's eccentric raft over Omega 0.05-3: with the gate T is that of the
-    # default (the uniform tolerance throughout) to within the default's accuracy, the
+    # the paper's eccentric raft over Omega 0.05-3: with the gate T is that of the same
+    # pair at the uniform tolerance throughout to within the default's accuracy, the
     # gate was kept at some points, and it saved steps
     system, exc = _setup(0.667, "eccentric")
     w = np.linspace(0.05, 3.0, 40)
     gated = steady_state(system, exc, w, protocol=protocol, solver=GATED)
-    uniform = steady_state(system, exc, w, protocol=protocol)
+    uniform = steady_state(system, exc, w, protocol=protocol, solver=UNGATED)
     assert np.array_equal(gated.status, uniform.status)
     assert np.nanmax(np.abs(_T(gated) - _T(uniform))) <= 0.005
     assert np.sum(gated.extra["contraction_gate"] == _core.GATE_KEPT) >= 0.2 * w.size

@@ -4,6 +4,7 @@ Independent references: scipy's solve_ivp (DOP853) on the plain-NumPy model, and
 exact flow of a linear system, ``expm`` of its first-order matrix.
 """
 
+import importlib
 import math
 
 import numpy as np
@@ -43,14 +44,15 @@ def _general_system():
     (_general_system, hslds.Excitation(force=(0.02, 0.01, 0.05), moment=(0.01, 0.0, 0.005)),
      1e-5),
 ], ids=["QZS raft", "general mass matrix"])
-def test_flow_equals_scipy_on_the_same_physics(make, exc, tol):
+@pytest.mark.parametrize("method", ["DormandPrince", "DormandPrince853"])
+def test_flow_equals_scipy_on_the_same_physics(make, exc, tol, method):
     system = make()
     omega = 0.8
     rng = np.random.default_rng(3)
     y0 = rng.normal(scale=0.05, size=(3, 12))
     t1 = 2 * 2 * np.pi / omega
     t_eval = np.linspace(0.3, t1, 7)
-    res = flow(system, exc, omega, y0, t1, rtol=1e-10, t_eval=t_eval)
+    res = flow(system, exc, omega, y0, t1, rtol=1e-10, t_eval=t_eval, method=method)
     assert res.success and res.statuses == ("completed",) * 3
     assert np.allclose(res.t_end, t1)
     for i in range(3):
@@ -58,6 +60,50 @@ def test_flow_equals_scipy_on_the_same_physics(make, exc, tol):
         scale = np.max(np.abs(ref), axis=0)
         assert np.max(np.abs(res.y[i] - ref[-1]) / scale) < tol
         assert np.max(np.abs(res.y_at[i] - ref) / scale) < 10 * tol  # dense output, order 4
+
+
+def test_compiled_dop853_takes_scipys_steps_and_dense_output():
+    # the compiled DOP853 (the default steady-state solver) against scipy's own DOP853
+    # (scipy.integrate.DOP853: its Runge-Kutta step and 7th-order dense output, in Python,
+    # on the plain-NumPy model): replaying scipy's accepted steps, both give the same
+    # states at the step ends and inside the steps, to round-off
+    from scipy.integrate import DOP853
+
+    # the module (the package's name ``flow`` is the function)
+    flow_module = importlib.import_module("hslds.solvers.timeint.flow")
+
+    system, exc = standard_system(0.667, H_z=1.0), eccentric_excitation()
+    omega = 0.47  # near the QZS raft's jump from rest
+    A = exc.amplitude_at(omega)
+    Minv = np.linalg.inv(system.mass_matrix)
+
+    def rhs(t, y):
+        F = A.real * math.cos(omega * t) - A.imag * math.sin(omega * t)
+        R = system.restoring_force(y[:6], y[6:], method="reference")
+        return np.concatenate([y[6:], Minv @ (F - R)])
+
+    y0 = np.random.default_rng(5).normal(scale=0.05, size=12)
+    t1 = 2 * 2 * np.pi / omega
+    ref = DOP853(rhs, 0.0, y0, t1, rtol=1e-5, atol=1e-8)
+    ts, dense = [0.0], []
+    while ref.status == "running":
+        ref.step()
+        ts.append(ref.t)
+        dense.append(ref.dense_output())
+    ts = np.array(ts)
+    assert len(ts) > 10
+    # two samples inside every step
+    t_eval = np.sort(np.r_[ts[:-1] + 0.3 * np.diff(ts), ts[:-1] + 0.8 * np.diff(ts)])
+    p = flow_module._prepare(system, exc, omega, y0, t1, 0.0, 1e-5, None,
+                             "DormandPrince853", 10_000)
+    steps = np.diff(ts)[None, :]
+    y_at, y_end, counts, _, _ = flow_module._run(p, "DormandPrince853", 1e-5, 10_000, steps,
+                                                 np.array([steps.shape[1]]), t_eval, 0)
+    assert counts[0, 1] == steps.shape[1]
+    expect = np.array([dense[np.searchsorted(ts, t) - 1](t) for t in t_eval])
+    scale = np.max(np.abs(expect), axis=0)
+    assert np.max(np.abs(y_end[0] - ref.y) / scale) < 1e-11
+    assert np.max(np.abs(y_at[0] - expect) / scale) < 1e-11
 
 
 def test_flow_of_many_starts_equals_each_start_alone():

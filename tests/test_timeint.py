@@ -18,6 +18,7 @@ from hslds.solvers.timeint import (
     RK4,
     STATUS_NAMES,
     DormandPrince,
+    DormandPrince853,
     ScipyReference,
     SteadyStateInterrupted,
     SteadyStateSettings,
@@ -163,10 +164,27 @@ def test_compiled_solvers_agree_with_scipy_dop853_reference():
         ref = steady_state(system, exc, w, solver=ScipyReference("DOP853", 1e-10, 1e-12),
                            settings=SteadyStateSettings(tol_db=1e-3))
         assert np.all(ref.status == 0)
-        for solver in (DormandPrince(), RK4(steps_per_period=64)):
+        for solver in (DormandPrince853(), DormandPrince(), RK4(steps_per_period=64)):
             run = steady_state(system, exc, w, solver=solver)
             assert np.all(run.status == 0), (solver, run.status_names)
             assert np.max(np.abs(_T(run) - _T(ref))) <= 0.01, (l_hat, solver)
+
+
+def test_sampled_steps_are_short_enough_for_the_dense_output():
+    # the paper's raft, l_hat 0.9, vertical force (Eq. 14), Omega 0.66-0.70: DOP853's steps
+    # are limited by accuracy only, and in the transient reach half a period; in the
+    # sampled windows steps that long let its dense output err inside them by 0.01 dB
+    # (windows alternating with the phase of the steps: 0.016 dB off, "not converged" at
+    # 0.699). Capped at a quarter period there, the default is within 0.003 dB of DOP853
+    # at rtol 1e-10 (a converged reference)
+    system, exc = standard_system(0.9), vertical_excitation()
+    w = np.linspace(0.05, 3.0, 151)[31:34]
+    ref = steady_state(system, exc, w, solver=ScipyReference("DOP853", 1e-10, 1e-12),
+                       settings=SteadyStateSettings(tol_db=1e-3))
+    run = steady_state(system, exc, w)
+    assert run.solver.name == "DormandPrince853"
+    assert np.all(run.status == 0) and np.all(ref.status == 0)
+    assert np.nanmax(np.abs(_T(run) - _T(ref))) <= 0.003
 
 
 def test_dense_output_samples_are_the_model_forces():
@@ -337,7 +355,7 @@ def test_general_mass_matrix_and_rotated_isolators_against_the_reference_path():
                        settings=SteadyStateSettings(tol_db=1e-3))
     assert np.all(ref.status == 0)
     assert not np.allclose(system.mass_matrix, np.diag(np.diag(system.mass_matrix)))
-    for solver in (Tsit5(), DormandPrince(), RK4(steps_per_period=64)):
+    for solver in (Tsit5(), DormandPrince(), DormandPrince853(), RK4(steps_per_period=64)):
         run = steady_state(system, exc, w, solver=solver)
         assert np.all(run.status == 0), (solver, run.status_names)
         assert np.nanmax(np.abs(_T(run) - _T(ref))) <= 0.01, solver
@@ -392,3 +410,19 @@ def test_tableaus_satisfy_their_order_conditions(which):
         expect = np.array([1, 1 / 2, 1 / 3, 1 / 6, 1 / 4, 1 / 8, 1 / 12, 1 / 24])
         assert np.allclose(res + expect, expect * scale, atol=1e-12), (theta, res + expect)
     assert np.allclose(P.sum(axis=1), b, atol=1e-14)  # theta = 1: the step's solution
+
+
+def test_dop853_tableau_in_the_engine():
+    # the engine's DOP853 rows (scipy's coefficients): consistent row sums, the weights
+    # (row 12, the FSAL stage on the new state) of order >= 5 by the conditions above
+    # (order 8 is shown against scipy's own step in tests/test_flow.py), and both error
+    # estimates annihilate the constant (they are differences of two solutions)
+    from hslds.solvers.timeint import _core
+
+    k = 2  # _core._tableau(METHOD_DOP853)
+    A, C = _core._TAB_A[k], _core._TAB_C[k]
+    assert np.allclose(A.sum(axis=1), C, atol=1e-13)
+    b = A[_core.N_ST_8, :_core.N_ST_8 + 1]
+    A13 = A[:_core.N_ST_8 + 1, :_core.N_ST_8 + 1]
+    assert np.max(np.abs(_order_conditions(A13, b, C[:_core.N_ST_8 + 1], 5))) < 1e-12
+    assert abs(_core._D8_E5.sum()) < 1e-13 and abs(_core._D8_E3.sum()) < 1e-13

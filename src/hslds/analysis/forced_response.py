@@ -27,11 +27,11 @@ from ..model.system import UnitLabels
 from ..results import PROTOCOLS, Interrupted, Result, contract_attrs, summarise_statuses
 from ..solvers.timeint import (
     STATUS_NAMES,
-    DormandPrince,
     SteadyStateRun,
     SteadyStateSettings,
     TimeIntegrator,
     _core,
+    default_solver,
     steady_state_many,
 )
 from .linear import check_frequencies, linear_transmissibility
@@ -863,8 +863,8 @@ def transmissibility(system: System, excitation: Excitation, omega, protocol: st
         hysteresis). ``"linear"``: every point from the steady state of the system
         linearised at rest (``linear_transmissibility``'s complex response).
     solver : TimeIntegrator, optional
-        ``DormandPrince(rtol, atol)`` (default: ``rtol=1e-4``, a uniform tolerance),
-        ``Tsit5(rtol, atol)``, ``RK4(steps_per_period)`` or
+        ``DormandPrince853(rtol, atol)`` (default: ``rtol=1e-4``, a uniform tolerance),
+        ``DormandPrince(rtol, atol)``, ``Tsit5(rtol, atol)``, ``RK4(steps_per_period)`` or
         ``ScipyReference(method, rtol, atol)``.
     settings : SteadyStateSettings, optional
         Transient, windows, tolerance; ``**options`` override single fields
@@ -992,11 +992,11 @@ def transmissibility_many(systems, excitations, omega, protocol: str = "rest",
     if protocol not in PROTOCOLS:
         raise ValueError(f"parameter 'protocol' = {protocol!r}: must be one of "
                          f"{tuple(PROTOCOLS)}")
-    solver = DormandPrince() if solver is None else solver
+    solver = default_solver() if solver is None else solver
     if not isinstance(solver, TimeIntegrator):
         raise ValueError(
-            f"parameter 'solver' = {solver!r}: must be a TimeIntegrator (DormandPrince, "
-            "Tsit5, RK4, ScipyReference)")
+            f"parameter 'solver' = {solver!r}: must be a TimeIntegrator (DormandPrince853, "
+            "DormandPrince, Tsit5, RK4, ScipyReference)")
     settings = settings_with(settings, options)
     inits = [None] * J if initial is None else list(initial)
     if len(inits) != J:

@@ -42,8 +42,13 @@ def axis_deflection(B, i, a, x):
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def generalized_sums(q, qd, B, kind, params, damp):
-    """``sum_i B_i^T f_i`` as six scalars: the one loop behind the force kernels.
+def generalized_sums(q, qd, B, W, kind, params, damp):
+    """``sum_i W_i^T f_i`` as six scalars, ``f_i`` the isolator forces at the deflections
+    ``B_i q`` (rates ``B_i qd``): the one loop behind the force kernels.
+
+    ``W = B`` gives the generalized force (Eq. 1). The time integrator passes ``W_i =
+    B_i M^-T`` (``W[i, a] = M^-1 B[i, a]``), which gives ``M^-1`` times it directly, so
+    that no product with ``M^-1`` follows on the critical path of each stage.
 
     Inlined into its callers: a compiled call with this many array arguments costs
     ~200 ns, more than the whole sum for the paper's raft (~80 ns).
@@ -69,12 +74,12 @@ def generalized_sums(q, qd, B, kind, params, damp):
                 # undamped axes (e.g. the integrator's split RHS, where all damping is
                 # in its linear part) skip the deflection rate
                 f += c * axis_deflection(B, i, a, qd)
-            g0 += B[i, a, 0] * f
-            g1 += B[i, a, 1] * f
-            g2 += B[i, a, 2] * f
-            g3 += B[i, a, 3] * f
-            g4 += B[i, a, 4] * f
-            g5 += B[i, a, 5] * f
+            g0 += W[i, a, 0] * f
+            g1 += W[i, a, 1] * f
+            g2 += W[i, a, 2] * f
+            g3 += W[i, a, 3] * f
+            g4 += W[i, a, 4] * f
+            g5 += W[i, a, 5] * f
     if other:
         for i in range(n):
             for a in range(3):
@@ -83,19 +88,19 @@ def generalized_sums(q, qd, B, kind, params, damp):
                 f, _ = other_law_force_p(kind[i, a], law_params_at(params, i, a),
                                          axis_deflection(B, i, a, q))
                 f += damp[i, a] * axis_deflection(B, i, a, qd)
-                g0 += B[i, a, 0] * f
-                g1 += B[i, a, 1] * f
-                g2 += B[i, a, 2] * f
-                g3 += B[i, a, 3] * f
-                g4 += B[i, a, 4] * f
-                g5 += B[i, a, 5] * f
+                g0 += W[i, a, 0] * f
+                g1 += W[i, a, 1] * f
+                g2 += W[i, a, 2] * f
+                g3 += W[i, a, 3] * f
+                g4 += W[i, a, 4] * f
+                g5 += W[i, a, 5] * f
     return g0, g1, g2, g3, g4, g5
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def generalized_force(q, qd, B, kind, params, damp, out):
     """``out[:] = sum_i G_i^T T_i^T f_i(q, qd)`` (everything in Eq. 1 but M q'' and F)."""
-    g0, g1, g2, g3, g4, g5 = generalized_sums(q, qd, B, kind, params, damp)
+    g0, g1, g2, g3, g4, g5 = generalized_sums(q, qd, B, B, kind, params, damp)
     out[0] = g0
     out[1] = g1
     out[2] = g2

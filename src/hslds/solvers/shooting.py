@@ -137,7 +137,7 @@ def shooting(system: System, excitation: Excitation, omega: float, y0=None, *,
     rtol : float
         Relative tolerance of the compiled Dormand-Prince flow (its error norm, see
         :func:`hslds.solvers.timeint.flow`).
-    method : {"DormandPrince", "Tsit5"}
+    method : {"DormandPrince", "DormandPrince853", "Tsit5"}
         The flow's integrator.
     static_force : None
         Not supported: the compiled flow has no constant load term, so an orbit of
@@ -189,9 +189,9 @@ def shooting(system: System, excitation: Excitation, omega: float, y0=None, *,
             or max_iter < 1:
         raise ValueError(f"parameter 'max_iter' = {max_iter!r}: must be a positive integer")
     check_in_range("rtol", rtol, 1e-14, 1e-6)
-    if method not in ("DormandPrince", "Tsit5"):
-        raise ValueError(f"parameter 'method' = {method!r}: must be 'DormandPrince' or "
-                         "'Tsit5'")
+    if method not in ("DormandPrince", "DormandPrince853", "Tsit5"):
+        raise ValueError(f"parameter 'method' = {method!r}: must be 'DormandPrince', "
+                         "'DormandPrince853' or 'Tsit5'")
     A = excitation.amplitude_at(omega).reshape(6)
     if y0 is None:
         Q = system.linearised().frequency_response(A, omega)[0]

@@ -92,8 +92,8 @@ def parameter_study(make_system, params, excitation, omega, *, protocol="rest",
     progress : bool or callable
         A progress bar with ETA (tqdm), or ``progress(n_done, n_total)`` after each block.
     solver, settings, **options
-        The time integration: :class:`hslds.solvers.timeint.DormandPrince` (default),
-        ``RK4`` or ``ScipyReference``; :class:`SteadyStateSettings` and single fields
+        The time integration: :class:`hslds.solvers.timeint.DormandPrince853` (default),
+        ``DormandPrince``, ``Tsit5``, ``RK4`` or ``ScipyReference``; :class:`SteadyStateSettings` and single fields
         (``tol_db=``, ``samples_per_period=``, ...), as for :func:`hslds.transmissibility`.
     method : response method, optional
         Another analysis instead of time integration (an object with ``identity()``,

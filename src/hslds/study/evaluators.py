@@ -122,7 +122,7 @@ class TimeIntegration:
         (:data:`hslds.results.PROTOCOLS`): how each point starts; ``T_db`` and the
         per-point evidence are this protocol's.
     solver : TimeIntegrator, optional
-        Default :class:`hslds.solvers.timeint.DormandPrince`.
+        Default :class:`hslds.solvers.timeint.DormandPrince853`.
     settings : SteadyStateSettings, optional
         ``**options`` override single fields (``tol_db=``, ``samples_per_period=``, ...).
     multistability : {"off", "protocols", "perturbed"}
@@ -147,7 +147,7 @@ class TimeIntegration:
     def __init__(self, protocol="rest", solver=None, settings=None, *, multistability="off",
                  **options):
         from ..analysis.forced_response import settings_with
-        from ..solvers.timeint import PROTOCOLS, DormandPrince, TimeIntegrator
+        from ..solvers.timeint import PROTOCOLS, TimeIntegrator, default_solver
 
         if not isinstance(protocol, str):
             raise ValueError(
@@ -163,10 +163,10 @@ class TimeIntegration:
                     if multistability == "auto" else "")
             raise ValueError(f"parameter 'multistability' = {multistability!r}: must be one "
                              f"of {STUDY_MULTISTABILITY}{hint}")
-        solver = DormandPrince() if solver is None else solver
+        solver = default_solver() if solver is None else solver
         if not isinstance(solver, TimeIntegrator):
-            raise ValueError(f"parameter 'solver' = {solver!r}: must be DormandPrince, Tsit5, "
-                             "RK4 or ScipyReference")
+            raise ValueError(f"parameter 'solver' = {solver!r}: must be DormandPrince853, "
+                             "DormandPrince, Tsit5, RK4 or ScipyReference")
         settings = settings_with(settings, options)
         self.protocol = protocol
         self.multistability = multistability

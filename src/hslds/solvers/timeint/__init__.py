@@ -2,7 +2,8 @@
 
 Solvers (swappable objects, see :class:`TimeIntegrator` for the contract):
 
-``DormandPrince(rtol, atol)``  adaptive Dormand-Prince 5(4), dense output, compiled (default)
+``DormandPrince853(rtol, atol)``  adaptive Dormand-Prince 8(5,3), dense output, compiled (default)
+``DormandPrince(rtol, atol)``  adaptive Dormand-Prince 5(4), dense output, compiled
 ``Tsit5(rtol, atol)``          adaptive Tsitouras 5(4), dense output, compiled
 ``RK4(steps_per_period)``      classical fixed-step RK4, compiled
 ``ScipyReference(method, rtol, atol)``  ``scipy.integrate.solve_ivp`` on the same physics
@@ -22,11 +23,13 @@ from .solvers import (
     RK4,
     CompiledIntegrator,
     DormandPrince,
-    Embedded54,
+    DormandPrince853,
+    EmbeddedPair,
     EngineParameters,
     ScipyReference,
     TimeIntegrator,
     Tsit5,
+    default_solver,
 )
 from .steady import (
     PROTOCOLS,
@@ -41,9 +44,9 @@ from .steady import (
 )
 
 __all__ = [
-    "TimeIntegrator", "CompiledIntegrator", "EngineParameters", "Embedded54", "Tsit5",
-    "DormandPrince", "RK4",
+    "TimeIntegrator", "CompiledIntegrator", "EngineParameters", "EmbeddedPair", "Tsit5",
+    "DormandPrince", "DormandPrince853", "RK4",
     "ScipyReference", "SteadyStateSettings", "SteadyStateRun", "SteadyStateInterrupted",
     "DecayRate", "slowest_decay_rate", "steady_state", "steady_state_many", "STATUS_NAMES",
-    "PROTOCOLS", "flow", "flow_jacobian", "FlowResult",
+    "PROTOCOLS", "flow", "flow_jacobian", "FlowResult", "default_solver",
 ]

@@ -34,7 +34,10 @@ NOT_RUN = 6          #: not computed (interrupted before this point's chunk ran)
 METHOD_DP5 = 0
 METHOD_RK4 = 1
 METHOD_TS5 = 2
+METHOD_DOP853 = 3
 LOG_1E_4 = math.log(1e-4)
+PI_BETA_8 = 0.04
+PI_ALPHA_8 = 0.125 - 0.75 * PI_BETA_8
 
 # counts[] layout
 C_STATUS, C_STEPS, C_REJECTED, C_NFEV, C_WINDOWS, C_PERIOD, C_NSAMP, C_NSTROBE, C_GATE = range(9)
@@ -146,9 +149,44 @@ _TS_P = np.array([
     [0.0, 1.5, -4.0, 2.5],
 ], dtype=np.float64)
 
-#: tableaus stacked by index (0: Dormand-Prince, 1: Tsitouras), chosen per method
-_TAB_C = np.stack([_DP_C, _TS_C])
-_TAB_A = np.stack([_DP_A, _TS_A])
+
+# ------------------------------------------------- Dormand-Prince 8(5,3) tableau
+# Dormand & Prince, Hairer, Norsett & Wanner, Solving ODEs I (2nd ed.), Sec. II.10
+# (DOP853): 12 stages, the 8th-order solution, f(t + h, y_new) as stage 12 (the next
+# step's stage 0), the 5th- and 3rd-order error estimates combined, and a 7th-order dense
+# output from three more stages (13-15) on the steps that are sampled. The coefficients
+# are scipy.integrate's (``DOP853``, the reference path of tests/test_timeint.py), read
+# from it so that both integrate with the same method bit for bit in its coefficients.
+from scipy.integrate._ivp import dop853_coefficients as _d853  # noqa: E402
+
+_D8_A = np.array(_d853.A, dtype=np.float64)        # (16, 16), row 12 = the weights B
+_D8_C = np.array(_d853.C, dtype=np.float64)        # (16,)
+_D8_E5 = np.array(_d853.E5, dtype=np.float64)      # (13,)
+_D8_E3 = np.array(_d853.E3, dtype=np.float64)      # (13,)
+_D8_D = np.array(_d853.D, dtype=np.float64)        # (4, 16) dense output
+#: stages: the last one of the step (f at t + h, the next step's stage 0) and the last
+#: one of the dense output
+N_ST_5, N_ST_8, N_ST_8_DENSE = 6, 12, 15
+#: rows of the stage arrays Kq, Kv (the largest method's stages)
+N_STAGE_ROWS = 16
+#: upper bound on the steps in the sampled windows [periods]. DOP853 steps of half a
+#: period there let its 7th-order dense output err by 0.01 dB inside the steps (the
+#: paper's raft, l_hat 0.9, vertical force, Omega 0.68-0.70: windows alternating by
+#: 0.0014 dB with the phase of the steps, 0.016 dB off); at a quarter period 0.001 dB
+H_MAX_SAMPLED = 0.25
+
+
+def _padded(a, shape):
+    out = np.zeros(shape)
+    out[tuple(slice(0, n) for n in a.shape)] = a
+    return out
+
+
+#: tableaus stacked by index (0: Dormand-Prince 5(4), 1: Tsitouras, 2: Dormand-Prince
+#: 8(5,3)), chosen per method; the 5(4) pairs' error weights and dense output
+#: (``_TAB_E``, ``_TAB_P``) only for indices 0, 1
+_TAB_C = np.stack([_padded(_DP_C, (16,)), _padded(_TS_C, (16,)), _D8_C])
+_TAB_A = np.stack([_padded(_DP_A, (16, 16)), _padded(_TS_A, (16, 16)), _D8_A])
 _TAB_E = np.stack([_DP_E, _TS_E])
 _TAB_P = np.stack([_DP_P, _TS_P])
 
@@ -156,19 +194,30 @@ _TAB_P = np.stack([_DP_P, _TS_P])
 @numba.njit(cache=True, inline="always")
 def _tableau(method):
     """Index of the tableau of an embedded method (``_TAB_*``)."""
-    return 1 if method == METHOD_TS5 else 0
+    if method == METHOD_TS5:
+        return 1
+    return 2 if method == METHOD_DOP853 else 0
+
+
+@numba.njit(cache=True, inline="always")
+def _last_stage(method):
+    """Index of the stage at ``t + h`` on the new state (FSAL: the next step's stage 0)."""
+    if method == METHOD_RK4:
+        return 4
+    return N_ST_8 if method == METHOD_DOP853 else N_ST_5
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _restoring(q, v, L, B, kind, params, damp):
+def _restoring(q, v, L, B, W, kind, params, damp):
     """``R(q, v) = L (q, v) + kernel(q, v)`` as six scalars (paper Eq. 1 without M q'', F).
 
     The model kernel runs on the (possibly reduced) lowered arrays; ``L`` (6, 12) holds
     the linear part extracted from the same kernel (zero when the full arrays are used).
     ``R[:3]`` is the total force on the foundation (Eq. 13): the first three columns of
-    every ``G_i`` are the identity.
+    every ``G_i`` are the identity. With ``W = B``; with ``L, W`` premultiplied by
+    ``M^-1`` (:func:`_premultiplied`) it is ``M^-1 R``.
     """
-    r0, r1, r2, r3, r4, r5 = kernels.generalized_sums(q, v, B, kind, params, damp)
+    r0, r1, r2, r3, r4, r5 = kernels.generalized_sums(q, v, B, W, kind, params, damp)
     for j in range(6):
         x = q[j]
         r0 += L[0, j] * x
@@ -189,28 +238,47 @@ def _restoring(q, v, L, B, kind, params, damp):
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _accel(c, sn, q, v, Minv, L, B, kind, params, damp, Ar, Ai, Kv, s):
-    """``Kv[s] = M^-1 (F(t) - R(q, v))``, ``F(t) = Re(A e^{i Omega t}) = Ar c - Ai sn``.
+def _accel(c, sn, q, v, A, B, W, kind, params, damp, Fr, Fi, Kv, s):
+    """``Kv[s] = M^-1 (F(t) - R(q, v))``, ``F(t) = Re(A e^{i Omega t}) = Ar c - Ai sn``,
+    from the premultiplied ``A = M^-1 L``, ``W`` and ``Fr, Fi = M^-1 (Ar, Ai)``
+    (:func:`_premultiplied`).
 
     ``c, sn = cos(Omega t), sin(Omega t)`` come from the caller, which evaluates them
     once per distinct stage time. Inlined into the step loop, like the model kernel it
     calls, and compiled with ``error_model="numpy"``: no call that may raise remains on
     the hot path, so numba keeps no reference counting of the array arguments.
     """
-    r0, r1, r2, r3, r4, r5 = _restoring(q, v, L, B, kind, params, damp)
-    e0 = Ar[0] * c - Ai[0] * sn - r0
-    e1 = Ar[1] * c - Ai[1] * sn - r1
-    e2 = Ar[2] * c - Ai[2] * sn - r2
-    e3 = Ar[3] * c - Ai[3] * sn - r3
-    e4 = Ar[4] * c - Ai[4] * sn - r4
-    e5 = Ar[5] * c - Ai[5] * sn - r5
+    r0, r1, r2, r3, r4, r5 = _restoring(q, v, A, B, W, kind, params, damp)
     # no branch here: a branch in an inlined function that uses an array argument keeps
-    # numba's reference counting of that array (two atomic operations per evaluation).
-    # (Integrating p = U q, M = U^T U, would drop this product: measured 0-5 % faster per
-    # step, for 1.5 s more compilation; not done.)
+    # numba's reference counting of that array (two atomic operations per evaluation)
+    Kv[s, 0] = Fr[0] * c - Fi[0] * sn - r0
+    Kv[s, 1] = Fr[1] * c - Fi[1] * sn - r1
+    Kv[s, 2] = Fr[2] * c - Fi[2] * sn - r2
+    Kv[s, 3] = Fr[3] * c - Fi[3] * sn - r3
+    Kv[s, 4] = Fr[4] * c - Fi[4] * sn - r4
+    Kv[s, 5] = Fr[5] * c - Fi[5] * sn - r5
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _premultiplied(Minv, L, B, Ar, Ai):
+    """``M^-1 L`` (6, 12), ``W`` with ``W[i, a] = M^-1 B[i, a]`` and ``M^-1 (Ar, Ai)``:
+    the right-hand side's arrays with the inverse mass matrix applied once per point
+    instead of once per stage (the same products, associated differently)."""
+    A = np.zeros((6, 12))
+    W = np.zeros(B.shape)
+    Fr = np.zeros(6)
+    Fi = np.zeros(6)
     for r in range(6):
-        Kv[s, r] = (Minv[r, 0] * e0 + Minv[r, 1] * e1 + Minv[r, 2] * e2
-                    + Minv[r, 3] * e3 + Minv[r, 4] * e4 + Minv[r, 5] * e5)
+        for c in range(6):
+            m = Minv[r, c]
+            for j in range(12):
+                A[r, j] += m * L[c, j]
+            for i in range(B.shape[0]):
+                for a in range(3):
+                    W[i, a, r] += m * B[i, a, c]
+            Fr[r] += m * Ar[c]
+            Fi[r] += m * Ai[c]
+    return A, W, Fr, Fi
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
@@ -234,9 +302,48 @@ def _cos_sin_small(x):
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _sample(theta, h, method, q, v, Kq, Kv, qd, vd):
-    """Dense output: state at ``t + theta h`` of the step just taken."""
-    if method != METHOD_RK4:
+def _dense853(h, q, v, qs, vs, Kq, Kv, Fq, Fv):
+    """The 7th-order dense output of a DOP853 step from ``(q, v)`` to ``(qs, vs)``.
+
+    Coefficients ``F`` (7, 6) of position and velocity, as scipy's ``DOP853`` builds
+    them: ``F0 = dy``, ``F1 = h f0 - dy``, ``F2 = 2 dy - h (f0 + f1)``, ``F3..6 = h D K``,
+    with the stages 13-15 (:func:`_stages` up to ``N_ST_8_DENSE``) in ``K``.
+    """
+    for r in range(6):
+        dq = qs[r] - q[r]
+        dv = vs[r] - v[r]
+        Fq[0, r] = dq
+        Fv[0, r] = dv
+        Fq[1, r] = h * Kq[0, r] - dq
+        Fv[1, r] = h * Kv[0, r] - dv
+        Fq[2, r] = 2.0 * dq - h * (Kq[N_ST_8, r] + Kq[0, r])
+        Fv[2, r] = 2.0 * dv - h * (Kv[N_ST_8, r] + Kv[0, r])
+        for i in range(4):
+            aq = 0.0
+            av = 0.0
+            for j in range(N_STAGE_ROWS):
+                d = _D8_D[i, j]
+                aq += d * Kq[j, r]
+                av += d * Kv[j, r]
+            Fq[3 + i, r] = h * aq
+            Fv[3 + i, r] = h * av
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _sample(theta, h, method, q, v, Kq, Kv, Fq, Fv, qd, vd):
+    """Dense output: state at ``t + theta h`` of the step just taken (DOP853: from the
+    coefficients ``Fq, Fv`` of :func:`_dense853`)."""
+    if method == METHOD_DOP853:
+        x = theta
+        y = 1.0 - theta
+        for r in range(6):
+            aq = ((((((Fq[6, r] * x + Fq[5, r]) * y + Fq[4, r]) * x + Fq[3, r]) * y
+                    + Fq[2, r]) * x + Fq[1, r]) * y + Fq[0, r]) * x
+            av = ((((((Fv[6, r] * x + Fv[5, r]) * y + Fv[4, r]) * x + Fv[3, r]) * y
+                    + Fv[2, r]) * x + Fv[1, r]) * y + Fv[0, r]) * x
+            qd[r] = q[r] + aq
+            vd[r] = v[r] + av
+    elif method != METHOD_RK4:
         k = _tableau(method)
         t1 = theta
         t2 = t1 * theta
@@ -339,16 +446,19 @@ def _isolator_rms(wbuf, n, B, T, kind, params, damp, iso_rms, iso_peak):
 
 # ------------------------------------------------------------------ one step
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _stages(method, st_first, t, h, c_t, s_t, omega, q, v, Kq, Kv, qs, vs, Minv, L, Bn,
-            kindn, paramsn, dampn, Ar, Ai):
-    """Stages ``st_first .. n_st`` of one explicit Runge-Kutta step from ``(t, q, v)``.
+def _stages(method, st_first, st_last, t, h, c_t, s_t, omega, q, v, Kq, Kv, qs, vs, A, Bn,
+            Wn, kindn, paramsn, dampn, Fr, Fi):
+    """Stages ``st_first .. st_last`` of one explicit Runge-Kutta step from ``(t, q, v)``.
 
-    ``Minv, L, Bn, kindn, paramsn, dampn``: the design's lowered right-hand side (passed
-    one by one: a tuple unpacked in the step loop costs reference counting of each array
-    per stage). Dormand-Prince and Tsitouras 5(4): stages 1-6 (stage 6 = 5th-order solution,
-    FSAL point; ``qs, vs`` end as that solution).
+    ``A, Bn, Wn, kindn, paramsn, dampn, Fr, Fi``: the design's lowered right-hand side,
+    premultiplied by ``M^-1`` (:func:`_premultiplied`; passed one by one: a tuple
+    unpacked in the step loop costs reference counting of each array per stage). Dormand-Prince and Tsitouras 5(4): stages 1-6 (stage 6 = 5th-order solution,
+    FSAL point; ``qs, vs`` end as that solution). Dormand-Prince 8(5,3): stages 1-12
+    (stage 12 on the 8th-order solution, ``qs, vs``), and on a step that is sampled the
+    dense output's stages 13-15 (``st_last = N_ST_8_DENSE``); ``qs, vs`` still end as
+    the solution (kept in row 16 of ``Kq, Kv`` meanwhile).
     Classical RK4, ``Kq/Kv`` rows: 0 = f(t, y), 1-3 stages, 4 = f(t+h, y_new), 5 = y_new.
-    One stage loop and one (inlined) right-hand-side call site for both methods: each
+    One stage loop and one (inlined) right-hand-side call site for all methods: each
     inlined copy of the model kernel costs seconds of compilation. The excitation's
     cos/sin are evaluated once per distinct stage time (DP5 stages 5 and 6, RK4 stages 2,
     3 and 3, 4 share theirs): at t + h with libm, at the inner stage times by rotating
@@ -357,27 +467,55 @@ def _stages(method, st_first, t, h, c_t, s_t, omega, q, v, Kq, Kv, qs, vs, Minv,
     """
     embedded = method != METHOD_RK4
     k = _tableau(method)
-    n_st = 6 if embedded else 4
     tc_prev = -1.0
     cs = 1.0
     sn = 0.0
-    for st in range(st_first, n_st + 1):
+    cs_end = 1.0
+    sn_end = 0.0
+    for st in range(st_first, st_last + 1):
         if st == 0:
             tc = 0.0
             for r in range(6):
                 qs[r] = q[r]
                 vs[r] = v[r]
         elif embedded:
+            if st == N_ST_8 + 1:
+                for r in range(6):  # the solution, while the dense stages use qs, vs
+                    Kq[N_STAGE_ROWS, r] = qs[r]
+                    Kv[N_STAGE_ROWS, r] = vs[r]
             tc = _TAB_C[k, st]
-            for r in range(6):
-                aq = 0.0
-                av = 0.0
-                for j in range(st):
-                    a = _TAB_A[k, st, j]
-                    aq += a * Kq[j, r]
-                    av += a * Kv[j, r]
-                qs[r] = q[r] + h * aq
-                vs[r] = v[r] + h * av
+            # sum_j a_j K_j over the earlier stages, the stages outermost: twelve
+            # independent sums (in registers) instead of twelve chains of dependent adds
+            # (the same additions in the same order; zero coefficients skipped)
+            q0 = q1 = q2 = q3 = q4 = q5 = 0.0
+            v0 = v1 = v2 = v3 = v4 = v5 = 0.0
+            for j in range(st):
+                a = _TAB_A[k, st, j]
+                if a != 0.0:
+                    q0 += a * Kq[j, 0]
+                    q1 += a * Kq[j, 1]
+                    q2 += a * Kq[j, 2]
+                    q3 += a * Kq[j, 3]
+                    q4 += a * Kq[j, 4]
+                    q5 += a * Kq[j, 5]
+                    v0 += a * Kv[j, 0]
+                    v1 += a * Kv[j, 1]
+                    v2 += a * Kv[j, 2]
+                    v3 += a * Kv[j, 3]
+                    v4 += a * Kv[j, 4]
+                    v5 += a * Kv[j, 5]
+            qs[0] = q[0] + h * q0
+            qs[1] = q[1] + h * q1
+            qs[2] = q[2] + h * q2
+            qs[3] = q[3] + h * q3
+            qs[4] = q[4] + h * q4
+            qs[5] = q[5] + h * q5
+            vs[0] = v[0] + h * v0
+            vs[1] = v[1] + h * v1
+            vs[2] = v[2] + h * v2
+            vs[3] = v[3] + h * v3
+            vs[4] = v[4] + h * v4
+            vs[5] = v[5] + h * v5
         elif st < 4:
             tc = 0.5 if st < 3 else 1.0
             for r in range(6):
@@ -397,6 +535,8 @@ def _stages(method, st_first, t, h, c_t, s_t, omega, q, v, Kq, Kv, qs, vs, Minv,
             if tc == 1.0:
                 cs = math.cos(omega * (t + h))
                 sn = math.sin(omega * (t + h))
+                cs_end = cs
+                sn_end = sn
             elif tc == 0.0:
                 cs = c_t
                 sn = s_t
@@ -405,8 +545,12 @@ def _stages(method, st_first, t, h, c_t, s_t, omega, q, v, Kq, Kv, qs, vs, Minv,
                 cs = c_t * cx - s_t * sx
                 sn = s_t * cx + c_t * sx
             tc_prev = tc
-        _accel(cs, sn, qs, vs, Minv, L, Bn, kindn, paramsn, dampn, Ar, Ai, Kv, st)
-    return cs, sn
+        _accel(cs, sn, qs, vs, A, Bn, Wn, kindn, paramsn, dampn, Fr, Fi, Kv, st)
+    if st_last > N_ST_8:
+        for r in range(6):
+            qs[r] = Kq[N_STAGE_ROWS, r]
+            vs[r] = Kv[N_STAGE_ROWS, r]
+    return cs_end, sn_end
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
@@ -419,6 +563,8 @@ def _embedded_error(method, h, fac, rtol, atol, q, v, qs, vs, peak, Kq, Kv):
     at rest would otherwise dilute the RMS (a vertical force moves only z and z').
     ``fac`` loosens the tolerance (transient relaxation, 1 when off).
     """
+    if method == METHOD_DOP853:
+        return _error853(h, fac, rtol, atol, q, v, qs, vs, peak, Kq, Kv)
     k = _tableau(method)
     acc = 0.0
     n_act = 0
@@ -441,11 +587,60 @@ def _embedded_error(method, h, fac, rtol, atol, q, v, qs, vs, peak, Kq, Kv):
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _next_step(h, err, log_err_old, prev_rejected):
-    """PI step-size control with Hairer's DOPRI5 constants (beta = 0.04): fewer
-    rejections where the step is limited by stability rather than accuracy.
+def _error853(h, fac, rtol, atol, q, v, qs, vs, peak, Kq, Kv):
+    """Error norm of a DOP853 step: the 5th-order estimate corrected by the 3rd-order one,
+    ``h |e5|^2 / sqrt((|e5|^2 + 0.01 |e3|^2) n)`` (Hairer et al., Sec. II.10; scipy's
+    ``DOP853``), on the scaled components that move (the norm of :func:`_embedded_error`).
+    """
+    acc5 = 0.0
+    acc3 = 0.0
+    n_act = 0
+    for r in range(6):
+        e5q = 0.0
+        e5v = 0.0
+        e3q = 0.0
+        e3v = 0.0
+        for j in range(N_ST_8 + 1):
+            e5q += _D8_E5[j] * Kq[j, r]
+            e5v += _D8_E5[j] * Kv[j, r]
+            e3q += _D8_E3[j] * Kq[j, r]
+            e3v += _D8_E3[j] * Kv[j, r]
+        aq = rtol * max(abs(q[r]), abs(qs[r]), peak[r])
+        av = rtol * max(abs(v[r]), abs(vs[r]), peak[6 + r])
+        if aq >= atol[r]:
+            n_act += 1
+        if av >= atol[6 + r]:
+            n_act += 1
+        sq = fac * (atol[r] + aq)
+        sv = fac * (atol[6 + r] + av)
+        acc5 += (e5q / sq) ** 2 + (e5v / sv) ** 2
+        acc3 += (e3q / sq) ** 2 + (e3v / sv) ** 2
+    if acc5 == 0.0 and acc3 == 0.0:
+        return 0.0
+    return h * acc5 / math.sqrt((acc5 + 0.01 * acc3) * max(n_act, 1))
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _shrink(method, h, err):
+    """The step after a rejected one: ``h max(0.2, 0.9 err^(-1/(p+1)))``, p the order of
+    the error estimate (4; DOP853: 7), a fifth of it for a NaN error."""
+    if err != err:
+        return 0.2 * h
+    return h * max(0.2, 0.9 * err ** (-0.125 if method == METHOD_DOP853 else -0.2))
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _next_step(method, h, err, log_err_old, prev_rejected):
+    """Step-size control. 5(4) pairs: PI control with Hairer's DOPRI5 constants (beta =
+    0.04), fewer rejections where the step is limited by stability rather than accuracy.
+    DOP853: ``0.9 err^(-1/8)`` (Hairer's DOP853 default, beta = 0, as scipy's ``DOP853``).
     Returns ``(h_new, log_err_old_new)``."""
     log_e = math.log(max(err, 1e-10))
+    if method == METHOD_DOP853:
+        grow = 0.9 * math.exp(-PI_ALPHA_8 * log_e + PI_BETA_8 * log_err_old)
+        if prev_rejected:
+            grow = min(grow, 1.0)
+        return h * min(10.0, max(0.2, grow)), max(log_e, LOG_1E_4)
     grow = 0.9 * math.exp(-0.17 * log_e + 0.04 * log_err_old)  # 0.9 e^-.17 e_old^.04
     if prev_rejected:
         grow = min(grow, 1.0)
@@ -524,9 +719,13 @@ def integrate_point(rhs, full, point, settings, out, y0):
     gate_open, gate_rate, gate_budget, gate_growth, gate_block_min, gate_confirm = gate
     counts, win_rms, samples, iso_rms, iso_peak, strobe, state_rms, y_end, info = out
 
+    Am, Wn, Fr, Fi = _premultiplied(Minv, L, Bn, Ar, Ai)
     period = 2.0 * math.pi / omega
     dt_s = period / n_samp
     t_w0 = n_transient * period
+    # steps that are sampled (the windows) at most H_MAX_SAMPLED periods: the dense
+    # output's error inside a step grows faster with h than the step's own
+    h_sampled = H_MAX_SAMPLED * period
     win_len = P * period
     conv_factor = 1.0 - math.exp(-conv_rate * win_len) if conv_rate > 0 else 1.0
     nsw = P * n_samp  # samples per window
@@ -536,8 +735,10 @@ def integrate_point(rhs, full, point, settings, out, y0):
     for r in range(6):
         q[r] = y0[r]
         v[r] = y0[6 + r]
-    Kq = np.zeros((7, 6))
-    Kv = np.zeros((7, 6))
+    Kq = np.zeros((N_STAGE_ROWS + 1, 6))
+    Kv = np.zeros((N_STAGE_ROWS + 1, 6))
+    Fq = np.zeros((7, 6))  # DOP853 dense output of the step just taken
+    Fv = np.zeros((7, 6))
     qs = np.empty(6)
     vs = np.empty(6)
     qd = np.empty(6)
@@ -647,6 +848,8 @@ def integrate_point(rhs, full, point, settings, out, y0):
         if method != METHOD_RK4:
             if h > h_max:
                 h = h_max
+            if h > h_sampled and t + h > t_w0:
+                h = h_sampled
         else:
             h = h_fixed
         h_try = h
@@ -655,10 +858,17 @@ def integrate_point(rhs, full, point, settings, out, y0):
             h = t_stop - t
             last = True
         # --------------------------------------------------------------- one step
-        cs, sn = _stages(method, st_first, t, h, c_t, s_t, omega, q, v, Kq, Kv, qs, vs, Minv,
-                         L, Bn, kindn, paramsn, dampn, Ar, Ai)
-        n_st = 4 if method == METHOD_RK4 else 6
-        nfev += n_st + 1 - st_first
+        st_last = _last_stage(method)
+        if method == METHOD_DOP853:
+            # a step with a sample or a strobe in it also evaluates the dense output's
+            # stages (a margin of 1e-6 h: the step may end at t_stop, a rounding off t + h)
+            t_reach = t + h * (1.0 + 1e-6)
+            if ((s < (w + 1) * nsw and t_w0 + s_per * period + s_ph * dt_s < t_reach)
+                    or (gate < 2 and k_str * period <= t_reach)):
+                st_last = N_ST_8_DENSE
+        cs, sn = _stages(method, st_first, st_last, t, h, c_t, s_t, omega, q, v, Kq, Kv, qs,
+                         vs, Am, Bn, Wn, kindn, paramsn, dampn, Fr, Fi)
+        nfev += st_last + 1 - st_first
         st_first = 1
         if method != METHOD_RK4:
             fac = 1.0
@@ -673,10 +883,7 @@ def integrate_point(rhs, full, point, settings, out, y0):
             if not (err <= 1.0):
                 rejected += 1
                 prev_rejected = True
-                if err != err:  # NaN: shrink hard
-                    h = 0.2 * h
-                else:
-                    h = h * max(0.2, 0.9 * err ** -0.2)
+                h = _shrink(method, h, err)
                 if h < h_min:
                     if gate == 1:
                         roll = True
@@ -686,6 +893,8 @@ def integrate_point(rhs, full, point, settings, out, y0):
                 continue
         steps += 1
         t_new = t_stop if last else t + h
+        if st_last == N_ST_8_DENSE:
+            _dense853(h, q, v, qs, vs, Kq, Kv, Fq, Fv)
         # -------------------------------------------------- uniform-phase samples
         s_end = (w + 1) * nsw  # samples of window w: s in [w nsw, (w + 1) nsw)
         while s < s_end:
@@ -695,8 +904,8 @@ def integrate_point(rhs, full, point, settings, out, y0):
             theta = (ts - t) / h
             if theta < 0.0:
                 theta = 0.0
-            _sample(theta, h, method, q, v, Kq, Kv, qd, vd)
-            f0, f1, f2, _, _, _ = _restoring(qd, vd, L, Bn, kindn, paramsn, dampn)
+            _sample(theta, h, method, q, v, Kq, Kv, Fq, Fv, qd, vd)
+            f0, f1, f2, _, _, _ = _restoring(qd, vd, L, Bn, Bn, kindn, paramsn, dampn)
             sample_fev += 1
             sw = s - w * nsw
             samples[sw, 0] = f0
@@ -727,7 +936,7 @@ def integrate_point(rhs, full, point, settings, out, y0):
         # ------------------------------------------------------- contraction gate
         while gate < 2 and k_str * period <= t_new:
             theta = min(max((k_str * period - t) / h, 0.0), 1.0)
-            _sample(theta, h, method, q, v, Kq, Kv, qd, vd)
+            _sample(theta, h, method, q, v, Kq, Kv, Fq, Fv, qd, vd)
             k_str += 1
             mq = 0.0
             mv = 0.0
@@ -785,14 +994,10 @@ def integrate_point(rhs, full, point, settings, out, y0):
             v[r] = vs[r]
             peak[r] = max(abs(q[r]), peak[r] * forget)
             peak[6 + r] = max(abs(v[r]), peak[6 + r] * forget)
-        if method != METHOD_RK4:
-            for r in range(6):
-                Kq[0, r] = Kq[6, r]
-                Kv[0, r] = Kv[6, r]
-        else:
-            for r in range(6):
-                Kq[0, r] = Kq[4, r]
-                Kv[0, r] = Kv[4, r]
+        n_fsal = _last_stage(method)
+        for r in range(6):
+            Kq[0, r] = Kq[n_fsal, r]
+            Kv[0, r] = Kv[n_fsal, r]
         t = t_new
         c_t = cs  # the last stage is at t + h: (cos, sin)(Omega t) of the next step
         s_t = sn
@@ -868,7 +1073,7 @@ def integrate_point(rhs, full, point, settings, out, y0):
             t_stop = t_w0 + (w + 1) * P * period
         # ------------------------------------------------------- next step size
         if method != METHOD_RK4:
-            h, log_err_old = _next_step(h_try if last else h, err, log_err_old,
+            h, log_err_old = _next_step(method, h_try if last else h, err, log_err_old,
                                         prev_rejected)
             prev_rejected = False
         if save:
@@ -1002,13 +1207,16 @@ def flow_point(method, rhs, Ar, Ai, omega, y0, t0, t1, rtol, atol, h_init, h_max
     ``counts``: status, accepted steps, rejected steps, right-hand-side evaluations.
     """
     Minv, L, Bn, kindn, paramsn, dampn = rhs
+    Am, Wn, Fr, Fi = _premultiplied(Minv, L, Bn, Ar, Ai)
     q = np.empty(6)
     v = np.empty(6)
     for r in range(6):
         q[r] = y0[r]
         v[r] = y0[6 + r]
-    Kq = np.zeros((7, 6))
-    Kv = np.zeros((7, 6))
+    Kq = np.zeros((N_STAGE_ROWS + 1, 6))
+    Kv = np.zeros((N_STAGE_ROWS + 1, 6))
+    Fq = np.zeros((7, 6))  # DOP853 dense output of the step just taken
+    Fv = np.zeros((7, 6))
     qs = np.empty(6)
     vs = np.empty(6)
     qd = np.empty(6)
@@ -1031,6 +1239,7 @@ def flow_point(method, rhs, Ar, Ai, omega, y0, t0, t1, rtol, atol, h_init, h_max
     log_err_old = LOG_1E_4
     err = 0.0
     h_min = 1e-12 * max(abs(t1 - t0), period)
+    n_fsal = _last_stage(method)
     k_out = 0
     status = CONVERGED
     while k_out < n_out and t_out[k_out] <= t0:
@@ -1057,19 +1266,19 @@ def flow_point(method, rhs, Ar, Ai, omega, y0, t0, t1, rtol, atol, h_init, h_max
         elif t + h * (1.0 + 1e-9) >= t1:
             h = t1 - t
             last = True
-        cs, sn = _stages(method, st_first, t, h, c_t, s_t, omega, q, v, Kq, Kv, qs, vs, Minv,
-                         L, Bn, kindn, paramsn, dampn, Ar, Ai)
-        nfev += 7 - st_first
+        st_last = _last_stage(method)
+        if method == METHOD_DOP853 and k_out < n_out and t_out[k_out] <= t + h * (1.0 + 1e-6):
+            st_last = N_ST_8_DENSE
+        cs, sn = _stages(method, st_first, st_last, t, h, c_t, s_t, omega, q, v, Kq, Kv, qs,
+                         vs, Am, Bn, Wn, kindn, paramsn, dampn, Fr, Fi)
+        nfev += st_last + 1 - st_first
         st_first = 1
         if n_fixed == 0:
             err = _embedded_error(method, h, 1.0, rtol, atol, q, v, qs, vs, peak, Kq, Kv)
             if not (err <= 1.0):
                 rejected += 1
                 prev_rejected = True
-                if err != err:
-                    h = 0.2 * h
-                else:
-                    h = h * max(0.2, 0.9 * err ** -0.2)
+                h = _shrink(method, h, err)
                 if h < h_min:
                     status = STEP_TOO_SMALL
                     break
@@ -1078,10 +1287,12 @@ def flow_point(method, rhs, Ar, Ai, omega, y0, t0, t1, rtol, atol, h_init, h_max
             steps_out[steps] = h
         steps += 1
         t_new = t1 if (last and n_fixed == 0) else t + h
+        if st_last == N_ST_8_DENSE:
+            _dense853(h, q, v, qs, vs, Kq, Kv, Fq, Fv)
         while k_out < n_out and t_out[k_out] <= t_new:
             theta = (t_out[k_out] - t) / h
             theta = min(max(theta, 0.0), 1.0)
-            _sample(theta, h, method, q, v, Kq, Kv, qd, vd)
+            _sample(theta, h, method, q, v, Kq, Kv, Fq, Fv, qd, vd)
             for r in range(6):
                 y_out[k_out, r] = qd[r]
                 y_out[k_out, 6 + r] = vd[r]
@@ -1092,15 +1303,15 @@ def flow_point(method, rhs, Ar, Ai, omega, y0, t0, t1, rtol, atol, h_init, h_max
             v[r] = vs[r]
             peak[r] = max(abs(q[r]), peak[r] * forget)
             peak[6 + r] = max(abs(v[r]), peak[6 + r] * forget)
-            Kq[0, r] = Kq[6, r]
-            Kv[0, r] = Kv[6, r]
+            Kq[0, r] = Kq[n_fsal, r]
+            Kv[0, r] = Kv[n_fsal, r]
         t = t_new
         c_t = cs
         s_t = sn
         if last:
             break
         if n_fixed == 0:
-            h, log_err_old = _next_step(h, err, log_err_old, prev_rejected)
+            h, log_err_old = _next_step(method, h, err, log_err_old, prev_rejected)
             prev_rejected = False
     finite = True
     for r in range(6):

@@ -29,7 +29,8 @@ from .batch import design_of
 
 __all__ = ["FlowResult", "flow", "flow_jacobian"]
 
-_METHODS = {"DormandPrince": _core.METHOD_DP5, "Tsit5": _core.METHOD_TS5}
+_METHODS = {"DormandPrince": _core.METHOD_DP5, "Tsit5": _core.METHOD_TS5,
+            "DormandPrince853": _core.METHOD_DOP853}
 #: status of a flow, by code
 FLOW_STATUS = {_core.CONVERGED: "completed", _core.DIVERGED: "diverged",
                _core.STEP_LIMIT: "step limit", _core.STEP_TOO_SMALL: "step size too small"}
@@ -189,8 +190,8 @@ def flow(system: System, excitation: Excitation, omega, y0, t1, *, t0=0.0,
         amplitude at Omega and the start (velocities: times Omega).
     t_eval : array_like (K,), optional
         Increasing times within every start's ``[t0, t1]`` at which to return the state
-        (dense output, 4th order; ``y_at``).
-    method : {"DormandPrince", "Tsit5"}
+        (dense output, 4th order; 7th for DOP853; ``y_at``).
+    method : {"DormandPrince", "DormandPrince853", "Tsit5"}
     max_steps : int
         Bound on accepted plus rejected steps per start.
     record_steps : bool

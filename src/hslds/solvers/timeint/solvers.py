@@ -24,8 +24,9 @@ import numpy as np
 from ..._validation import check_in_range, check_positive
 from . import _core
 
-__all__ = ["TimeIntegrator", "CompiledIntegrator", "EngineParameters", "Embedded54", "Tsit5",
-           "DormandPrince", "RK4", "ScipyReference"]
+__all__ = ["TimeIntegrator", "CompiledIntegrator", "EngineParameters", "EmbeddedPair", "Tsit5",
+           "DormandPrince", "DormandPrince853", "RK4", "ScipyReference",
+           "default_solver"]
 
 #: upper bound on a step [periods]: the stage times' small-angle rotation of the
 #: excitation phase needs Omega h <= pi / 2
@@ -143,10 +144,11 @@ class CompiledIntegrator(TimeIntegrator):
 
 
 @dataclass(frozen=True)
-class Embedded54(CompiledIntegrator):
-    """Adaptive explicit Runge-Kutta 5(4) with dense output, compiled: the shared part of
-    :class:`DormandPrince` (the default) and :class:`Tsit5`, which differ in their
-    coefficients only.
+class EmbeddedPair(CompiledIntegrator):
+    """Adaptive explicit embedded Runge-Kutta pair with dense output, compiled: the shared
+    part of :class:`DormandPrince853` (the default), :class:`DormandPrince` and
+    :class:`Tsit5`, which differ in their coefficients (and DOP853 in its error estimate
+    and step control) only.
 
     Parameters
     ----------
@@ -197,12 +199,12 @@ class Embedded54(CompiledIntegrator):
     Notes
     -----
     The default ``rtol`` was chosen by measurement so that T is within 0.01 dB of a
-    DOP853 ``rtol=1e-10`` reference on the paper's raft (``benchmarks/bench_dynamics.py``,
-    ``tests/test_timeint.py``, ``tests/test_bistable.py``). With the uniform tolerance
-    (``relax_transient=False``), gated or not, the steady state reached is that of a
-    tight integration from the same initial state at every point tested near the jumps
-    of the QZS raft, within 0.003 in Omega of them (docs/dynamics.md lists the points
-    and errors).
+    SciPy DOP853 ``rtol=1e-10`` reference on the paper's raft
+    (``benchmarks/bench_dynamics.py``, ``tests/test_timeint.py``,
+    ``tests/test_bistable.py``). With the uniform tolerance (``relax_transient=False``),
+    gated or not, the steady state reached is that of a tight integration from the same
+    initial state at every point tested near the jumps of the QZS raft, within 0.003 in
+    Omega of them (docs/dynamics.md lists the points and errors).
     """
 
     rtol: float = 1e-4
@@ -212,9 +214,11 @@ class Embedded54(CompiledIntegrator):
     relax_max: float = 100.0
     max_steps: int = 2_000_000
     split_linear: bool = True
-    name = "Embedded54"
+    name = "EmbeddedPair"
     #: the compiled method (coefficient set)
     method_code = -1
+    #: upper bound on a step [periods]
+    h_max_periods = H_MAX_PERIODS
 
     def __post_init__(self):
         check_in_range("rtol", self.rtol, 1e-14, 1.0, low_open=True)
@@ -239,17 +243,17 @@ class Embedded54(CompiledIntegrator):
         rate = float(decay_rate) if relax else 0.0
         return EngineParameters(
             method=self.method_code, rtol=rtol, atol=np.ascontiguousarray(atol),
-            h_init=np.minimum(period / 20.0, 0.1 / omega_max), h_max=period * H_MAX_PERIODS,
+            h_init=np.minimum(period / 20.0, 0.1 / omega_max), h_max=period * self.h_max_periods,
             relax_rate=np.full(F, rate), relax_max=float(self.relax_max),
             max_steps=int(self.max_steps),
             gated=bool(self.contraction_gate) and not bool(self.relax_transient))
 
 
 @dataclass(frozen=True)
-class Tsit5(Embedded54):
+class Tsit5(EmbeddedPair):
     """Adaptive Tsitouras 5(4) with 4th-order dense output, compiled.
 
-    Parameters as :class:`Embedded54` (``rtol=1e-4``, uniform tolerance).
+    Parameters as :class:`EmbeddedPair` (``rtol=1e-4``, uniform tolerance).
 
     Notes
     -----
@@ -268,20 +272,61 @@ class Tsit5(Embedded54):
 
 
 @dataclass(frozen=True)
-class DormandPrince(Embedded54):
+class DormandPrince(EmbeddedPair):
     """Adaptive Dormand-Prince 5(4) with 4th-order dense output, compiled (ode45's method).
 
-    Parameters as :class:`Embedded54` (``rtol=1e-4``, uniform tolerance).
+    Parameters as :class:`EmbeddedPair` (``rtol=1e-4``, uniform tolerance).
 
     Notes
     -----
     Dormand & Prince, J. Comput. Appl. Math. 6 (1980) 19-26; dense output of Hairer,
     Norsett & Wanner, Solving ODEs I, §II.6 (scipy's RK45 and MATLAB's ode45, which the
-    paper used).
+    paper used). The default before :class:`DormandPrince853`: at the same ``rtol``
+    it is 2-10x further from the tight reference near the QZS raft's folds and basin
+    edges (at one point 0.011 dB, at three it had not settled where the reference had),
+    and about 10 % slower on the paper's sweeps (docs/dynamics.md).
     """
 
     name = "DormandPrince"
     method_code = _core.METHOD_DP5
+
+
+@dataclass(frozen=True)
+class DormandPrince853(EmbeddedPair):
+    """Adaptive Dormand-Prince 8(5,3) with 7th-order dense output, compiled (scipy's
+    ``DOP853``).
+
+    Parameters as :class:`EmbeddedPair` (``rtol=1e-4``, uniform tolerance).
+
+    Notes
+    -----
+    Hairer, Norsett & Wanner, Solving ODEs I (2nd ed.), Sec. II.10: 12 stages per step
+    (the 13th, at ``t + h`` on the new state, is the next step's first), the 5th-order
+    error estimate corrected by the 3rd-order one, step control ``0.9 err^(-1/8)``, and on
+    the steps that are sampled three more stages for the 7th-order dense output. The
+    coefficients are scipy's, so that the compiled and the reference paths integrate
+    with one method: replaying scipy's steps, both give the same states and dense
+    output to 1e-11 (tests/test_flow.py).
+
+    The default. At ``rtol=1e-4`` it takes 2.4x fewer steps than :class:`DormandPrince`
+    (12 stages each against 6, 15 on the sampled steps) for about 10 % less time on the
+    paper's sweeps, and is closer to the tight reference, most of all near the folds and
+    basin edges of the QZS raft, where the transient decides the attractor (checked at
+    117 points along sweeps into the folds and 84 around the basin edges from rest,
+    docs/dynamics.md). At ``rtol=3e-4`` it missed a basin edge by 1e-4 in Omega; the
+    default keeps 1e-4.
+    """
+
+    name = "DormandPrince853"
+    method_code = _core.METHOD_DOP853
+    #: its steps are limited by accuracy, not by the excitation's phase (the stage times'
+    #: rotation falls back to libm beyond a quarter period): at most half a period
+    h_max_periods = 0.5
+
+
+def default_solver() -> TimeIntegrator:
+    """The time integrator used where none is given: :class:`DormandPrince853`."""
+    return DormandPrince853()
 
 
 @dataclass(frozen=True)

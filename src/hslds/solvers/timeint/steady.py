@@ -36,7 +36,7 @@ from .batch import (
     design_of,
     stacked_designs,
 )
-from .solvers import DormandPrince, TimeIntegrator
+from .solvers import TimeIntegrator, default_solver
 
 __all__ = [
     "SteadyStateSettings",
@@ -299,11 +299,11 @@ class _Job:
 
 # ------------------------------------------------------------------ 1. inputs
 def _check_common(solver, settings, chunk_size, progress):
-    solver = DormandPrince() if solver is None else solver
+    solver = default_solver() if solver is None else solver
     if not isinstance(solver, TimeIntegrator):
         raise ValueError(
-            f"parameter 'solver' = {solver!r}: must be a TimeIntegrator (DormandPrince, "
-            "Tsit5, RK4, ScipyReference)"
+            f"parameter 'solver' = {solver!r}: must be a TimeIntegrator (DormandPrince853, "
+            "DormandPrince, Tsit5, RK4, ScipyReference)"
         )
     settings = SteadyStateSettings() if settings is None else settings
     if not isinstance(settings, SteadyStateSettings):
@@ -599,7 +599,7 @@ def steady_state(system: System, excitation: Excitation, omega, *, protocol: str
         decreasing sweep (the first point starts from rest): jumps and hysteresis of the
         nonlinear response.
     solver : TimeIntegrator, optional
-        Default :class:`DormandPrince` (``rtol=1e-4``, a uniform tolerance).
+        Default :class:`DormandPrince853` (``rtol=1e-4``, a uniform tolerance).
     settings : SteadyStateSettings, optional
     initial : ndarray, optional
         ``protocol="linear"``: states ``(q, q')`` at t = 0 of every point, (F, 12).
