@@ -257,6 +257,8 @@ class MotionCheck:
 
     def statuses(self, solver_statuses) -> tuple:
         """:meth:`status` for every point."""
+        if not any(self.findings):  # the common case, without a call per point
+            return tuple(solver_statuses)
         return tuple(self.status(k, s) for k, s in enumerate(solver_statuses))
 
 

@@ -535,11 +535,11 @@ def _execute(jobs, solver, settings, prm, chunk_size, progress):
             solver.integrate(batch)
             if scatter:
                 _scatter(gjobs, job_of, local_of, order_c, out_c)
-            for (j, _, _), k_end in zip(chunk, seq_ptr_c[1:], strict=True):
-                if out_c["counts"][k_end - 1, _core.C_STATUS] >= _core.DIVERGED:
-                    carry[j] = 0.0
-                else:
-                    carry[j] = out_c["y_end"][k_end - 1]
+            # each sequence's final state, for its next piece (rest after a failure)
+            seqs = np.array([j for j, _, _ in chunk], dtype=np.int64)
+            ends = seq_ptr_c[1:] - 1
+            failed = out_c["counts"][ends, _core.C_STATUS] >= _core.DIVERGED
+            carry[seqs] = np.where(failed[:, None], 0.0, out_c["y_end"][ends])
             done += order_c.size
             if progress is not None:
                 progress(done, total)
