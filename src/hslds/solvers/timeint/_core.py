@@ -36,6 +36,10 @@ METHOD_RK4 = 1
 METHOD_TS5 = 2
 METHOD_DOP853 = 3
 LOG_1E_4 = math.log(1e-4)
+#: DOP853's PI step control (alpha = 1/8 - 0.75 beta). Measured on the bench's sweeps:
+#: beta 0 rejects 10 % of the steps; 0.02 takes 5-7 % fewer right-hand-side evaluations
+#: than 0.04, but its larger steps doubled the error at the hardest points (0.0094 dB
+#: against 0.0029 at the basin edge 0.3219 from rest, l_hat 0.667, vertical): 0.04
 PI_BETA_8 = 0.04
 PI_ALPHA_8 = 0.125 - 0.75 * PI_BETA_8
 
@@ -631,10 +635,11 @@ def _shrink(method, h, err):
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
 def _next_step(method, h, err, log_err_old, prev_rejected):
-    """Step-size control. 5(4) pairs: PI control with Hairer's DOPRI5 constants (beta =
-    0.04), fewer rejections where the step is limited by stability rather than accuracy.
-    DOP853: ``0.9 err^(-1/8)`` (Hairer's DOP853 default, beta = 0, as scipy's ``DOP853``).
-    Returns ``(h_new, log_err_old_new)``."""
+    """Step-size control: PI control, ``0.9 err^-alpha err_old^beta``. 5(4) pairs:
+    Hairer's DOPRI5 constants (beta = 0.04), fewer rejections where the step is limited by
+    stability rather than accuracy. DOP853: alpha = 1/8 - 0.75 beta with beta =
+    :data:`PI_BETA_8` (scipy's ``DOP853`` and Hairer's default use beta = 0, which
+    rejected 10 % of the steps here). Returns ``(h_new, log_err_old_new)``."""
     log_e = math.log(max(err, 1e-10))
     if method == METHOD_DOP853:
         grow = 0.9 * math.exp(-PI_ALPHA_8 * log_e + PI_BETA_8 * log_err_old)

@@ -281,10 +281,11 @@ class DormandPrince(EmbeddedPair):
     -----
     Dormand & Prince, J. Comput. Appl. Math. 6 (1980) 19-26; dense output of Hairer,
     Norsett & Wanner, Solving ODEs I, §II.6 (scipy's RK45 and MATLAB's ode45, which the
-    paper used). The default before :class:`DormandPrince853`: at the same ``rtol``
-    it is 2-10x further from the tight reference near the QZS raft's folds and basin
-    edges (at one point 0.011 dB, at three it had not settled where the reference had),
-    and about 10 % slower on the paper's sweeps (docs/dynamics.md).
+    paper used). The default before :class:`DormandPrince853`: at the same ``rtol`` it
+    is further from the tight reference than DOP853 at 165 of 170 hard points near the
+    QZS raft's folds and basin edges (6.4x, median), 0.016 and 0.011 dB off at two of
+    them and unsettled at three where the reference had settled, and about 10 % slower
+    on the paper's sweeps (docs/dynamics.md).
     """
 
     name = "DormandPrince"
@@ -302,7 +303,7 @@ class DormandPrince853(EmbeddedPair):
     -----
     Hairer, Norsett & Wanner, Solving ODEs I (2nd ed.), Sec. II.10: 12 stages per step
     (the 13th, at ``t + h`` on the new state, is the next step's first), the 5th-order
-    error estimate corrected by the 3rd-order one, step control ``0.9 err^(-1/8)``, and on
+    error estimate corrected by the 3rd-order one, PI step control (beta 0.04), and on
     the steps that are sampled three more stages for the 7th-order dense output. The
     coefficients are scipy's, so that the compiled and the reference paths integrate
     with one method: replaying scipy's steps, both give the same states and dense
