@@ -17,7 +17,8 @@ from hslds.paper import eccentric_excitation, standard_system, vertical_excitati
 from hslds.solvers.timeint import flow, flow_jacobian, steady_state
 
 
-def _scipy_flow(system, excitation, omega, y0, t0, t1, t_eval=None):
+def _reference_rhs(system, excitation, omega):
+    """``y' = f(t, y)`` of Eq. (1) from the plain-NumPy model (the reference path)."""
     A = excitation.amplitude_at(omega)
     Minv = np.linalg.inv(system.mass_matrix)
 
@@ -26,6 +27,11 @@ def _scipy_flow(system, excitation, omega, y0, t0, t1, t_eval=None):
         R = system.restoring_force(y[:6], y[6:], method="reference")
         return np.concatenate([y[6:], Minv @ (F - R)])
 
+    return rhs
+
+
+def _scipy_flow(system, excitation, omega, y0, t0, t1, t_eval=None):
+    rhs = _reference_rhs(system, excitation, omega)
     sol = solve_ivp(rhs, (t0, t1), y0, method="DOP853", rtol=1e-12, atol=1e-15,
                     t_eval=t_eval)
     return sol.y.T
@@ -74,14 +80,7 @@ def test_compiled_dop853_takes_scipys_steps_and_dense_output():
 
     system, exc = standard_system(0.667, H_z=1.0), eccentric_excitation()
     omega = 0.47  # near the QZS raft's jump from rest
-    A = exc.amplitude_at(omega)
-    Minv = np.linalg.inv(system.mass_matrix)
-
-    def rhs(t, y):
-        F = A.real * math.cos(omega * t) - A.imag * math.sin(omega * t)
-        R = system.restoring_force(y[:6], y[6:], method="reference")
-        return np.concatenate([y[6:], Minv @ (F - R)])
-
+    rhs = _reference_rhs(system, exc, omega)
     y0 = np.random.default_rng(5).normal(scale=0.05, size=12)
     t1 = 2 * 2 * np.pi / omega
     ref = DOP853(rhs, 0.0, y0, t1, rtol=1e-5, atol=1e-8)

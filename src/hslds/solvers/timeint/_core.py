@@ -558,6 +558,18 @@ def _stages(method, st_first, st_last, t, h, c_t, s_t, omega, q, v, Kq, Kv, qs, 
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
+def _error_scales(r, fac, rtol, atol, q, v, qs, vs, peak):
+    """Error scales of position and velocity component ``r``, ``fac (atol + rtol
+    amplitude)``, the amplitude the largest of the state before and after the step and
+    the running amplitude ``peak``; and how many of the two move (``rtol`` amplitude >=
+    ``atol``), for the RMS over the moving components."""
+    aq = rtol * max(abs(q[r]), abs(qs[r]), peak[r])
+    av = rtol * max(abs(v[r]), abs(vs[r]), peak[6 + r])
+    moving = (1 if aq >= atol[r] else 0) + (1 if av >= atol[6 + r] else 0)
+    return fac * (atol[r] + aq), fac * (atol[6 + r] + av), moving
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _embedded_error(method, h, fac, rtol, atol, q, v, qs, vs, peak, Kq, Kv):
     """Error norm of a 5(4) step: RMS over the state components that move.
 
@@ -578,14 +590,8 @@ def _embedded_error(method, h, fac, rtol, atol, q, v, qs, vs, peak, Kq, Kv):
         for j in range(7):
             eq += _TAB_E[k, j] * Kq[j, r]
             ev += _TAB_E[k, j] * Kv[j, r]
-        aq = rtol * max(abs(q[r]), abs(qs[r]), peak[r])
-        av = rtol * max(abs(v[r]), abs(vs[r]), peak[6 + r])
-        if aq >= atol[r]:
-            n_act += 1
-        if av >= atol[6 + r]:
-            n_act += 1
-        sq = fac * (atol[r] + aq)
-        sv = fac * (atol[6 + r] + av)
+        sq, sv, moving = _error_scales(r, fac, rtol, atol, q, v, qs, vs, peak)
+        n_act += moving
         acc += (h * eq / sq) ** 2 + (h * ev / sv) ** 2
     return math.sqrt(acc / max(n_act, 1))
 
@@ -609,14 +615,8 @@ def _error853(h, fac, rtol, atol, q, v, qs, vs, peak, Kq, Kv):
             e5v += _D8_E5[j] * Kv[j, r]
             e3q += _D8_E3[j] * Kq[j, r]
             e3v += _D8_E3[j] * Kv[j, r]
-        aq = rtol * max(abs(q[r]), abs(qs[r]), peak[r])
-        av = rtol * max(abs(v[r]), abs(vs[r]), peak[6 + r])
-        if aq >= atol[r]:
-            n_act += 1
-        if av >= atol[6 + r]:
-            n_act += 1
-        sq = fac * (atol[r] + aq)
-        sv = fac * (atol[6 + r] + av)
+        sq, sv, moving = _error_scales(r, fac, rtol, atol, q, v, qs, vs, peak)
+        n_act += moving
         acc5 += (e5q / sq) ** 2 + (e5v / sv) ** 2
         acc3 += (e3q / sq) ** 2 + (e3v / sv) ** 2
     if acc5 == 0.0 and acc3 == 0.0:
