@@ -19,6 +19,7 @@ import numba
 import numpy as np
 from numba.core import types
 from numba.extending import intrinsic
+from scipy.integrate._ivp import dop853_coefficients as _d853
 
 from ...model import kernels
 
@@ -159,10 +160,8 @@ _TS_P = np.array([
 # (DOP853): 12 stages, the 8th-order solution, f(t + h, y_new) as stage 12 (the next
 # step's stage 0), the 5th- and 3rd-order error estimates combined, and a 7th-order dense
 # output from three more stages (13-15) on the steps that are sampled. The coefficients
-# are scipy.integrate's (``DOP853``, the reference path of tests/test_timeint.py), read
+# are scipy.integrate's (``DOP853``, the reference path of tests/test_flow.py), read
 # from it so that both integrate with the same method bit for bit in its coefficients.
-from scipy.integrate._ivp import dop853_coefficients as _d853  # noqa: E402
-
 _D8_A = np.array(_d853.A, dtype=np.float64)        # (16, 16), row 12 = the weights B
 _D8_C = np.array(_d853.C, dtype=np.float64)        # (16,)
 _D8_E5 = np.array(_d853.E5, dtype=np.float64)      # (13,)
@@ -456,8 +455,9 @@ def _stages(method, st_first, st_last, t, h, c_t, s_t, omega, q, v, Kq, Kv, qs, 
 
     ``A, Bn, Wn, kindn, paramsn, dampn, Fr, Fi``: the design's lowered right-hand side,
     premultiplied by ``M^-1`` (:func:`_premultiplied`; passed one by one: a tuple
-    unpacked in the step loop costs reference counting of each array per stage). Dormand-Prince and Tsitouras 5(4): stages 1-6 (stage 6 = 5th-order solution,
-    FSAL point; ``qs, vs`` end as that solution). Dormand-Prince 8(5,3): stages 1-12
+    unpacked in the step loop costs reference counting of each array per stage).
+    Dormand-Prince and Tsitouras 5(4): stages 1-6 (stage 6 = 5th-order solution, FSAL
+    point; ``qs, vs`` end as that solution). Dormand-Prince 8(5,3): stages 1-12
     (stage 12 on the 8th-order solution, ``qs, vs``), and on a step that is sampled the
     dense output's stages 13-15 (``st_last = N_ST_8_DENSE``); ``qs, vs`` still end as
     the solution (kept in row 16 of ``Kq, Kv`` meanwhile).
@@ -466,8 +466,9 @@ def _stages(method, st_first, st_last, t, h, c_t, s_t, omega, q, v, Kq, Kv, qs, 
     inlined copy of the model kernel costs seconds of compilation. The excitation's
     cos/sin are evaluated once per distinct stage time (DP5 stages 5 and 6, RK4 stages 2,
     3 and 3, 4 share theirs): at t + h with libm, at the inner stage times by rotating
-    ``(c_t, s_t) = (cos, sin)(Omega t)`` through the small angle ``Omega c h <= pi/2``
-    (h <= period / 4), with a short series. Returns ``(cos, sin)(Omega (t + h))``.
+    ``(c_t, s_t) = (cos, sin)(Omega t)`` through the angle ``Omega c h``, with a short
+    series up to pi/2 (steps of at most a quarter period; DOP853's longer transient steps
+    fall back to libm there). Returns ``(cos, sin)(Omega (t + h))``.
     """
     embedded = method != METHOD_RK4
     k = _tableau(method)
@@ -488,38 +489,15 @@ def _stages(method, st_first, st_last, t, h, c_t, s_t, omega, q, v, Kq, Kv, qs, 
                     Kq[N_STAGE_ROWS, r] = qs[r]
                     Kv[N_STAGE_ROWS, r] = vs[r]
             tc = _TAB_C[k, st]
-            # sum_j a_j K_j over the earlier stages, the stages outermost: twelve
-            # independent sums (in registers) instead of twelve chains of dependent adds
-            # (the same additions in the same order; zero coefficients skipped)
-            q0 = q1 = q2 = q3 = q4 = q5 = 0.0
-            v0 = v1 = v2 = v3 = v4 = v5 = 0.0
-            for j in range(st):
-                a = _TAB_A[k, st, j]
-                if a != 0.0:
-                    q0 += a * Kq[j, 0]
-                    q1 += a * Kq[j, 1]
-                    q2 += a * Kq[j, 2]
-                    q3 += a * Kq[j, 3]
-                    q4 += a * Kq[j, 4]
-                    q5 += a * Kq[j, 5]
-                    v0 += a * Kv[j, 0]
-                    v1 += a * Kv[j, 1]
-                    v2 += a * Kv[j, 2]
-                    v3 += a * Kv[j, 3]
-                    v4 += a * Kv[j, 4]
-                    v5 += a * Kv[j, 5]
-            qs[0] = q[0] + h * q0
-            qs[1] = q[1] + h * q1
-            qs[2] = q[2] + h * q2
-            qs[3] = q[3] + h * q3
-            qs[4] = q[4] + h * q4
-            qs[5] = q[5] + h * q5
-            vs[0] = v[0] + h * v0
-            vs[1] = v[1] + h * v1
-            vs[2] = v[2] + h * v2
-            vs[3] = v[3] + h * v3
-            vs[4] = v[4] + h * v4
-            vs[5] = v[5] + h * v5
+            for r in range(6):
+                aq = 0.0
+                av = 0.0
+                for j in range(st):
+                    a = _TAB_A[k, st, j]
+                    aq += a * Kq[j, r]
+                    av += a * Kv[j, r]
+                qs[r] = q[r] + h * aq
+                vs[r] = v[r] + h * av
         elif st < 4:
             tc = 0.5 if st < 3 else 1.0
             for r in range(6):

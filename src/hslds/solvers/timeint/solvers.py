@@ -28,8 +28,8 @@ __all__ = ["TimeIntegrator", "CompiledIntegrator", "EngineParameters", "Embedded
            "DormandPrince", "DormandPrince853", "RK4", "ScipyReference",
            "default_solver"]
 
-#: upper bound on a step [periods]: the stage times' small-angle rotation of the
-#: excitation phase needs Omega h <= pi / 2
+#: upper bound on a step of the 5(4) pairs [periods] (the engine computes the stages'
+#: excitation phases by a series up to Omega h = pi / 2, beyond it with libm)
 H_MAX_PERIODS = 0.25
 
 
@@ -314,14 +314,15 @@ class DormandPrince853(EmbeddedPair):
     paper's sweeps, and is closer to the tight reference, most of all near the folds and
     basin edges of the QZS raft, where the transient decides the attractor (checked at
     117 points along sweeps into the folds and 84 around the basin edges from rest,
-    docs/dynamics.md). At ``rtol=3e-4`` it missed a basin edge by 1e-4 in Omega; the
-    default keeps 1e-4.
+    docs/dynamics.md). At ``rtol=3e-4`` it reached the other attractor at the basin
+    edge 0.3219 (on a grid of 1e-4 in Omega); the default keeps 1e-4.
     """
 
     name = "DormandPrince853"
     method_code = _core.METHOD_DOP853
-    #: its steps are limited by accuracy, not by the excitation's phase (the stage times'
-    #: rotation falls back to libm beyond a quarter period): at most half a period
+    #: in the transient its steps are limited by accuracy (at most half a period); in
+    #: the sampled windows the engine caps every method at a quarter period
+    #: (``_core.H_MAX_SAMPLED``, for the dense output)
     h_max_periods = 0.5
 
 
