@@ -88,6 +88,51 @@ def test_lowered_rhs_equals_the_model_reference_path(make, split):
         assert lo.n_kernel_axes == (0 if system.is_linear else 9)
 
 
+def test_polynomial_block_gives_the_kernels_sums_bit_for_bit():
+    # the integrator evaluates undamped polynomial axes of degree <= 3 in a vectorised
+    # block and every other entry through the general kernel: the block's sums must be
+    # generalized_sums' own, bit for bit, when it holds every entry, and block + rest
+    # must equal them to rounding when laws of other kinds, higher degrees and dampers
+    # are mixed in
+    from hslds.model import kernels
+
+    rng = np.random.default_rng(7)
+    for mixed in (False, True):
+        for _ in range(10):
+            S = int(rng.integers(1, 5))
+            B = rng.normal(size=(S, 3, 6))
+            W = rng.normal(size=(S, 3, 6))
+            kind = np.zeros((S, 3), dtype=np.int64)
+            params = np.zeros((S, 3, 8))
+            damp = np.zeros((S, 3))
+            for i in range(S):
+                for a in range(3):
+                    deg = int(rng.integers(0, 4))  # 0: the zero law (padding)
+                    params[i, a, 0] = deg
+                    params[i, a, 1:1 + deg] = rng.normal(size=deg)
+                    if deg:
+                        params[i, a, deg] = rng.uniform(0.5, 2.0)
+            if mixed:
+                params[0, 0, :6] = (5, 1.0, 0.0, 0.3, 0.0, 0.2)    # degree 5
+                damp[0, 1] = 0.3                                   # a damped axis
+                snub = SnubberLaw(1.5, 0.8, gap=0.05, k_snubber=20.0)
+                kind[-1, 2], params[-1, 2] = snub.kind, snub.lower()
+            q = rng.normal(scale=0.3, size=6)
+            v = rng.normal(scale=0.3, size=6)
+            ref = np.array(kernels.generalized_sums(q, v, B, W, kind, params, damp))
+            Bt, Wt, P, Br, Wr, kr, pr, dr = kernels.polynomial_block(B, W, kind, params, damp)
+            assert Bt.shape[1] % kernels.BLOCK_LANES == 0
+            block = np.array(kernels.polynomial_block_sums(q, Bt, Wt, P, np.empty(Bt.shape[1])))
+            assert np.all(block[6:] == 0.0)
+            rest = np.array(kernels.generalized_sums(q, v, Br, Wr, kr, pr, dr))
+            if mixed:
+                assert Br.shape[0] >= 1
+                assert np.allclose(block[:6] + rest, ref, rtol=1e-13, atol=1e-13)
+            else:
+                assert Br.shape[0] == 0
+                assert np.array_equal(block[:6], ref)
+
+
 # ----------------------------------------------------------------- decay rate
 def test_decay_rate_of_proportional_damping_is_modal():
     # ELS: C = xi K exactly (PHYSICS.md §1), so each mode decays at xi omega_j^2 / 2

@@ -20,10 +20,19 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .laws import KIND_POLYNOMIAL, axis_force, law_params_at, other_law_force_p, polynomial_force
+from .laws import (
+    KIND_POLYNOMIAL,
+    axis_force,
+    cubic_force,
+    law_params_at,
+    other_law_force_p,
+    polynomial_force,
+)
 
 __all__ = [
     "generalized_sums",
+    "polynomial_block",
+    "polynomial_block_sums",
     "generalized_force",
     "generalized_and_transmitted_force",
     "local_isolator_forces",
@@ -95,6 +104,107 @@ def generalized_sums(q, qd, B, W, kind, params, damp):
                 g4 += W[i, a, 4] * f
                 g5 += W[i, a, 5] * f
     return g0, g1, g2, g3, g4, g5
+
+
+#: lanes the polynomial block is padded to (AVX2: four doubles)
+BLOCK_LANES = 4
+
+
+@numba.njit(cache=True, error_model="numpy")
+def polynomial_block(B, W, kind, params, damp):
+    """Split lowered entries into a polynomial block and the rest, for
+    :func:`polynomial_block_sums` plus :func:`generalized_sums` on the rest.
+
+    The block holds the undamped polynomial axes of degree 1-3 (the paper's law, its
+    HSLDS relatives, linear springs), in entry order, transposed so that one loop over
+    them vectorises: ``Bt`` (6, K) deflection rows, ``Wt`` (K, 8) accumulation rows
+    (columns 6, 7 zero, two full vectors), ``P`` (3, K) the coefficients of ``u, u^2,
+    u^3``; K is padded to a multiple of :data:`BLOCK_LANES` with zero entries. Every
+    other entry (other laws, higher degrees, damped axes) goes, three to a slot, into
+    the rest arrays ``Br, Wr, kindr, paramsr, dampr`` (shape ``(0, 3, ...)`` when none
+    is left, so their loop costs nothing); the zero law, undamped, into neither.
+    """
+    n = B.shape[0]
+    m_blk = 0
+    m_rest = 0
+    for i in range(n):
+        for a in range(3):
+            if params[i, a, 0] == 0.0 and damp[i, a] == 0.0 and kind[i, a] == KIND_POLYNOMIAL:
+                continue
+            if kind[i, a] == KIND_POLYNOMIAL and params[i, a, 0] <= 3.0 and damp[i, a] == 0.0:
+                m_blk += 1
+            else:
+                m_rest += 1
+    K = (m_blk + BLOCK_LANES - 1) // BLOCK_LANES * BLOCK_LANES
+    Bt = np.zeros((6, K))
+    Wt = np.zeros((K, 8))
+    P = np.zeros((3, K))
+    S = (m_rest + 2) // 3
+    Br = np.zeros((S, 3, 6))
+    Wr = np.zeros((S, 3, 6))
+    kindr = np.zeros((S, 3), dtype=np.int64)
+    paramsr = np.zeros((S, 3, params.shape[2]))
+    dampr = np.zeros((S, 3))
+    kb = 0
+    kr = 0
+    for i in range(n):
+        for a in range(3):
+            if params[i, a, 0] == 0.0 and damp[i, a] == 0.0 and kind[i, a] == KIND_POLYNOMIAL:
+                continue
+            if kind[i, a] == KIND_POLYNOMIAL and params[i, a, 0] <= 3.0 and damp[i, a] == 0.0:
+                for c in range(6):
+                    Bt[c, kb] = B[i, a, c]
+                    Wt[kb, c] = W[i, a, c]
+                for c in range(3):
+                    P[c, kb] = params[i, a, 1 + c]
+                kb += 1
+            else:
+                s, b = kr // 3, kr % 3
+                for c in range(6):
+                    Br[s, b, c] = B[i, a, c]
+                    Wr[s, b, c] = W[i, a, c]
+                kindr[s, b] = kind[i, a]
+                for c in range(params.shape[2]):
+                    paramsr[s, b, c] = params[i, a, c]
+                dampr[s, b] = damp[i, a]
+                kr += 1
+    return Bt, Wt, P, Br, Wr, kindr, paramsr, dampr
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def polynomial_block_sums(q, Bt, Wt, P, f):
+    """``sum_k Wt[k]^T f_k`` with ``f_k = cubic_force(P[:, k], Bt[:, k] . q)`` over the
+    block of :func:`polynomial_block`, as eight scalars (the last two zero).
+
+    The same sums as :func:`generalized_sums` on those entries, in the same order, bit
+    for bit (the laws through :func:`~hslds.model.laws.cubic_force`, the padding adds
+    zeros), at half its cost: no branch per entry, so the deflections and forces
+    vectorise over the entries (into the scratch ``f``, length K) and the eight sums
+    into two vector registers (measured on the paper's raft: 23 against 47 ns).
+    """
+    n = Bt.shape[1]
+    q0 = q[0]
+    q1 = q[1]
+    q2 = q[2]
+    q3 = q[3]
+    q4 = q[4]
+    q5 = q[5]
+    for k in range(n):
+        u = ((Bt[0, k] * q0 + Bt[1, k] * q1) + (Bt[2, k] * q2 + Bt[3, k] * q3)
+             + (Bt[4, k] * q4 + Bt[5, k] * q5))
+        f[k] = cubic_force(P[0, k], P[1, k], P[2, k], u)
+    g0 = g1 = g2 = g3 = g4 = g5 = g6 = g7 = 0.0
+    for k in range(n):
+        x = f[k]
+        g0 += Wt[k, 0] * x
+        g1 += Wt[k, 1] * x
+        g2 += Wt[k, 2] * x
+        g3 += Wt[k, 3] * x
+        g4 += Wt[k, 4] * x
+        g5 += Wt[k, 5] * x
+        g6 += Wt[k, 6] * x
+        g7 += Wt[k, 7] * x
+    return g0, g1, g2, g3, g4, g5, g6, g7
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")

@@ -48,6 +48,19 @@ KIND_THREE_SPRING = 2
 
 
 @numba.njit(cache=True, fastmath=False, inline="always")
+def cubic_force(p1, p2, p3, u):
+    """``p1 u + p2 u^2 + p3 u^3`` in Horner form: the polynomial law of degree at most 3.
+
+    The one expression of that law. For a degree below 3 (``p3 = 0``, and ``p2 = 0``)
+    it gives exactly the shorter Horner forms of :func:`polynomial_force`, bit for bit
+    (``0 u + 0 = 0``, ``0 u + p = p``), which is what lets the time integrator evaluate
+    all such axes in one branch-free, vectorised loop
+    (:func:`hslds.model.kernels.polynomial_block_sums`).
+    """
+    return ((p3 * u + p2) * u + p1) * u
+
+
+@numba.njit(cache=True, fastmath=False, inline="always")
 def polynomial_force(params, i, a, u):
     """Force and tangent of the polynomial law of entry ``(i, a)`` of the lowered array.
 
@@ -65,7 +78,7 @@ def polynomial_force(params, i, a, u):
         p1 = params[i, a, 1]
         p2 = params[i, a, 2]
         p3 = params[i, a, 3]
-        return ((p3 * u + p2) * u + p1) * u, (3.0 * p3 * u + 2.0 * p2) * u + p1
+        return cubic_force(p1, p2, p3, u), (3.0 * p3 * u + 2.0 * p2) * u + p1
     if deg == 1.0:
         return params[i, a, 1] * u, params[i, a, 1]
     f = 0.0

@@ -194,6 +194,26 @@ _TAB_E = np.stack([_DP_E, _TS_E])
 _TAB_P = np.stack([_DP_P, _TS_P])
 
 
+def _nonzero_rows(A):
+    """Per row of the stage matrices, its non-zero coefficients in order: counts (T, 16),
+    columns (T, 16, 16), values (T, 16, 16)."""
+    n = np.zeros(A.shape[:2], dtype=np.int64)
+    cols = np.zeros(A.shape, dtype=np.int64)
+    vals = np.zeros(A.shape)
+    for k in range(A.shape[0]):
+        for st in range(A.shape[1]):
+            js = np.flatnonzero(A[k, st, :st])
+            n[k, st] = js.size
+            cols[k, st, :js.size] = js
+            vals[k, st, :js.size] = A[k, st, js]
+    return n, cols, vals
+
+
+#: the stage sums run over the non-zero coefficients only (DOP853: 50 of the 66 of its
+#: stages 1-11): skipping a zero term leaves the sum unchanged, bit for bit
+_TAB_NZ_N, _TAB_NZ_J, _TAB_NZ_A = _nonzero_rows(_TAB_A)
+
+
 @numba.njit(cache=True, inline="always")
 def _tableau(method):
     """Index of the tableau of an embedded method (``_TAB_*``)."""
@@ -218,7 +238,7 @@ def _restoring(q, v, L, B, W, kind, params, damp):
     the linear part extracted from the same kernel (zero when the full arrays are used).
     ``R[:3]`` is the total force on the foundation (Eq. 13): the first three columns of
     every ``G_i`` are the identity. With ``W = B``; with ``L, W`` premultiplied by
-    ``M^-1`` (:func:`_premultiplied`) it is ``M^-1 R``.
+    ``M^-1`` (:func:`_engine_rhs`) it is ``M^-1 R``.
     """
     r0, r1, r2, r3, r4, r5 = kernels.generalized_sums(q, v, B, W, kind, params, damp)
     for j in range(6):
@@ -241,33 +261,71 @@ def _restoring(q, v, L, B, W, kind, params, damp):
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _accel(c, sn, q, v, A, B, W, kind, params, damp, Fr, Fi, Kv, s):
+def _accel(c, sn, q, v, At, Bt, Wt, P, fb, Br, Wr, kindr, paramsr, dampr, Fr, Fi, Kv, s):
     """``Kv[s] = M^-1 (F(t) - R(q, v))``, ``F(t) = Re(A e^{i Omega t}) = Ar c - Ai sn``,
-    from the premultiplied ``A = M^-1 L``, ``W`` and ``Fr, Fi = M^-1 (Ar, Ai)``
-    (:func:`_premultiplied`).
+    from the arrays of :func:`_engine_rhs` (everything premultiplied by ``M^-1``).
 
-    ``c, sn = cos(Omega t), sin(Omega t)`` come from the caller, which evaluates them
-    once per distinct stage time. Inlined into the step loop, like the model kernel it
-    calls, and compiled with ``error_model="numpy"``: no call that may raise remains on
-    the hot path, so numba keeps no reference counting of the array arguments.
+    ``R`` as in :func:`_restoring`: the polynomial block's sums, then the rest of the
+    kernel's entries, then the linear part ``A (q, v)`` (``At = A^T``, padded to eight
+    columns: with the block's eight sums, two vector registers per column). For the
+    paper's raft (no entry left over) this is :func:`_restoring`'s arithmetic, bit for
+    bit, at about two thirds of its cost. ``c, sn = cos(Omega t), sin(Omega t)`` come
+    from the caller, which evaluates them once per distinct stage time. Inlined into the
+    step loop, like the model kernel it calls, and compiled with
+    ``error_model="numpy"``: no call that may raise remains on the hot path, so numba
+    keeps no reference counting of the array arguments.
     """
-    r0, r1, r2, r3, r4, r5 = _restoring(q, v, A, B, W, kind, params, damp)
+    g0, g1, g2, g3, g4, g5, g6, g7 = kernels.polynomial_block_sums(q, Bt, Wt, P, fb)
+    r0, r1, r2, r3, r4, r5 = kernels.generalized_sums(q, v, Br, Wr, kindr, paramsr, dampr)
+    g0 += r0
+    g1 += r1
+    g2 += r2
+    g3 += r3
+    g4 += r4
+    g5 += r5
+    for j in range(6):
+        x = q[j]
+        g0 += At[j, 0] * x
+        g1 += At[j, 1] * x
+        g2 += At[j, 2] * x
+        g3 += At[j, 3] * x
+        g4 += At[j, 4] * x
+        g5 += At[j, 5] * x
+        g6 += At[j, 6] * x
+        g7 += At[j, 7] * x
+    for j in range(6):
+        x = v[j]
+        g0 += At[6 + j, 0] * x
+        g1 += At[6 + j, 1] * x
+        g2 += At[6 + j, 2] * x
+        g3 += At[6 + j, 3] * x
+        g4 += At[6 + j, 4] * x
+        g5 += At[6 + j, 5] * x
+        g6 += At[6 + j, 6] * x
+        g7 += At[6 + j, 7] * x
     # no branch here: a branch in an inlined function that uses an array argument keeps
     # numba's reference counting of that array (two atomic operations per evaluation)
-    Kv[s, 0] = Fr[0] * c - Fi[0] * sn - r0
-    Kv[s, 1] = Fr[1] * c - Fi[1] * sn - r1
-    Kv[s, 2] = Fr[2] * c - Fi[2] * sn - r2
-    Kv[s, 3] = Fr[3] * c - Fi[3] * sn - r3
-    Kv[s, 4] = Fr[4] * c - Fi[4] * sn - r4
-    Kv[s, 5] = Fr[5] * c - Fi[5] * sn - r5
+    Kv[s, 0] = Fr[0] * c - Fi[0] * sn - g0
+    Kv[s, 1] = Fr[1] * c - Fi[1] * sn - g1
+    Kv[s, 2] = Fr[2] * c - Fi[2] * sn - g2
+    Kv[s, 3] = Fr[3] * c - Fi[3] * sn - g3
+    Kv[s, 4] = Fr[4] * c - Fi[4] * sn - g4
+    Kv[s, 5] = Fr[5] * c - Fi[5] * sn - g5
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _premultiplied(Minv, L, B, Ar, Ai):
-    """``M^-1 L`` (6, 12), ``W`` with ``W[i, a] = M^-1 B[i, a]`` and ``M^-1 (Ar, Ai)``:
-    the right-hand side's arrays with the inverse mass matrix applied once per point
-    instead of once per stage (the same products, associated differently)."""
-    A = np.zeros((6, 12))
+def _engine_rhs(Minv, L, B, kind, params, damp, Ar, Ai):
+    """The arrays :func:`_accel` evaluates the right-hand side from, built once per point.
+
+    ``M^-1`` is applied here, once, instead of once per stage (the same products,
+    associated differently): to the linear part (``At = (M^-1 L)^T``, (12, 8), columns
+    6, 7 zero), to the kernel's accumulation weights (``W[i, a] = M^-1 B[i, a]``: the
+    kernel's sums are then ``M^-1`` times the generalized force) and to the excitation
+    (``Fr, Fi = M^-1 (Ar, Ai)``). The kernel's entries are split by
+    :func:`hslds.model.kernels.polynomial_block`. Returns ``(At, Bt, Wt, P, fb, Br, Wr,
+    kindr, paramsr, dampr, Fr, Fi)``, ``fb`` the block's scratch.
+    """
+    At = np.zeros((12, 8))
     W = np.zeros(B.shape)
     Fr = np.zeros(6)
     Fi = np.zeros(6)
@@ -275,13 +333,16 @@ def _premultiplied(Minv, L, B, Ar, Ai):
         for c in range(6):
             m = Minv[r, c]
             for j in range(12):
-                A[r, j] += m * L[c, j]
+                At[j, r] += m * L[c, j]
             for i in range(B.shape[0]):
                 for a in range(3):
                     W[i, a, r] += m * B[i, a, c]
             Fr[r] += m * Ar[c]
             Fi[r] += m * Ai[c]
-    return A, W, Fr, Fi
+    Bt, Wt, P, Br, Wr, kindr, paramsr, dampr = kernels.polynomial_block(B, W, kind, params,
+                                                                          damp)
+    fb = np.empty(Bt.shape[1])
+    return At, Bt, Wt, P, fb, Br, Wr, kindr, paramsr, dampr, Fr, Fi
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
@@ -449,13 +510,13 @@ def _isolator_rms(wbuf, n, B, T, kind, params, damp, iso_rms, iso_peak):
 
 # ------------------------------------------------------------------ one step
 @numba.njit(cache=True, inline="always", error_model="numpy")
-def _stages(method, st_first, st_last, t, h, c_t, s_t, omega, q, v, Kq, Kv, qs, vs, A, Bn,
-            Wn, kindn, paramsn, dampn, Fr, Fi):
+def _stages(method, st_first, st_last, t, h, c_t, s_t, omega, q, v, Kq, Kv, qs, vs, At, Bt,
+            Wt, P, fb, Br, Wr, kindr, paramsr, dampr, Fr, Fi):
     """Stages ``st_first .. st_last`` of one explicit Runge-Kutta step from ``(t, q, v)``.
 
-    ``A, Bn, Wn, kindn, paramsn, dampn, Fr, Fi``: the design's lowered right-hand side,
-    premultiplied by ``M^-1`` (:func:`_premultiplied`; passed one by one: a tuple
-    unpacked in the step loop costs reference counting of each array per stage).
+    ``At .. Fi``: the design's right-hand side as :func:`_engine_rhs` builds it (passed
+    one by one: a tuple unpacked in the step loop costs reference counting of each
+    array per stage).
     Dormand-Prince and Tsitouras 5(4): stages 1-6 (stage 6 = 5th-order solution, FSAL
     point; ``qs, vs`` end as that solution). Dormand-Prince 8(5,3): stages 1-12
     (stage 12 on the 8th-order solution, ``qs, vs``), and on a step that is sampled the
@@ -489,15 +550,36 @@ def _stages(method, st_first, st_last, t, h, c_t, s_t, omega, q, v, Kq, Kv, qs, 
                     Kq[N_STAGE_ROWS, r] = qs[r]
                     Kv[N_STAGE_ROWS, r] = vs[r]
             tc = _TAB_C[k, st]
-            for r in range(6):
-                aq = 0.0
-                av = 0.0
-                for j in range(st):
-                    a = _TAB_A[k, st, j]
-                    aq += a * Kq[j, r]
-                    av += a * Kv[j, r]
-                qs[r] = q[r] + h * aq
-                vs[r] = v[r] + h * av
+            # the stages outermost and the twelve sums in locals: they vectorise (with
+            # the components outermost the sums ran 14 % slower per evaluation)
+            a0 = a1 = a2 = a3 = a4 = a5 = b0 = b1 = b2 = b3 = b4 = b5 = 0.0
+            for m in range(_TAB_NZ_N[k, st]):
+                j = _TAB_NZ_J[k, st, m]
+                a = _TAB_NZ_A[k, st, m]
+                a0 += a * Kq[j, 0]
+                a1 += a * Kq[j, 1]
+                a2 += a * Kq[j, 2]
+                a3 += a * Kq[j, 3]
+                a4 += a * Kq[j, 4]
+                a5 += a * Kq[j, 5]
+                b0 += a * Kv[j, 0]
+                b1 += a * Kv[j, 1]
+                b2 += a * Kv[j, 2]
+                b3 += a * Kv[j, 3]
+                b4 += a * Kv[j, 4]
+                b5 += a * Kv[j, 5]
+            qs[0] = q[0] + h * a0
+            qs[1] = q[1] + h * a1
+            qs[2] = q[2] + h * a2
+            qs[3] = q[3] + h * a3
+            qs[4] = q[4] + h * a4
+            qs[5] = q[5] + h * a5
+            vs[0] = v[0] + h * b0
+            vs[1] = v[1] + h * b1
+            vs[2] = v[2] + h * b2
+            vs[3] = v[3] + h * b3
+            vs[4] = v[4] + h * b4
+            vs[5] = v[5] + h * b5
         elif st < 4:
             tc = 0.5 if st < 3 else 1.0
             for r in range(6):
@@ -527,7 +609,8 @@ def _stages(method, st_first, st_last, t, h, c_t, s_t, omega, q, v, Kq, Kv, qs, 
                 cs = c_t * cx - s_t * sx
                 sn = s_t * cx + c_t * sx
             tc_prev = tc
-        _accel(cs, sn, qs, vs, A, Bn, Wn, kindn, paramsn, dampn, Fr, Fi, Kv, st)
+        _accel(cs, sn, qs, vs, At, Bt, Wt, P, fb, Br, Wr, kindr, paramsr, dampr, Fr, Fi,
+               Kv, st)
     if st_last > N_ST_8:
         for r in range(6):
             qs[r] = Kq[N_STAGE_ROWS, r]
@@ -702,7 +785,8 @@ def integrate_point(rhs, full, point, settings, out, y0):
     gate_open, gate_rate, gate_budget, gate_growth, gate_block_min, gate_confirm = gate
     counts, win_rms, samples, iso_rms, iso_peak, strobe, state_rms, y_end, info = out
 
-    Am, Wn, Fr, Fi = _premultiplied(Minv, L, Bn, Ar, Ai)
+    At, Bt, Wt, Pb, fb, Br, Wr, kindr, paramsr, dampr, Fr, Fi = _engine_rhs(
+        Minv, L, Bn, kindn, paramsn, dampn, Ar, Ai)
     period = 2.0 * math.pi / omega
     dt_s = period / n_samp
     t_w0 = n_transient * period
@@ -850,7 +934,7 @@ def integrate_point(rhs, full, point, settings, out, y0):
                     or (gate < 2 and k_str * period <= t_reach)):
                 st_last = N_ST_8_DENSE
         cs, sn = _stages(method, st_first, st_last, t, h, c_t, s_t, omega, q, v, Kq, Kv, qs,
-                         vs, Am, Bn, Wn, kindn, paramsn, dampn, Fr, Fi)
+                         vs, At, Bt, Wt, Pb, fb, Br, Wr, kindr, paramsr, dampr, Fr, Fi)
         nfev += st_last + 1 - st_first
         st_first = 1
         if method != METHOD_RK4:
@@ -1190,7 +1274,8 @@ def flow_point(method, rhs, Ar, Ai, omega, y0, t0, t1, rtol, atol, h_init, h_max
     ``counts``: status, accepted steps, rejected steps, right-hand-side evaluations.
     """
     Minv, L, Bn, kindn, paramsn, dampn = rhs
-    Am, Wn, Fr, Fi = _premultiplied(Minv, L, Bn, Ar, Ai)
+    At, Bt, Wt, Pb, fb, Br, Wr, kindr, paramsr, dampr, Fr, Fi = _engine_rhs(
+        Minv, L, Bn, kindn, paramsn, dampn, Ar, Ai)
     q = np.empty(6)
     v = np.empty(6)
     for r in range(6):
@@ -1253,7 +1338,7 @@ def flow_point(method, rhs, Ar, Ai, omega, y0, t0, t1, rtol, atol, h_init, h_max
         if method == METHOD_DOP853 and k_out < n_out and t_out[k_out] <= t + h * (1.0 + 1e-6):
             st_last = N_ST_8_DENSE
         cs, sn = _stages(method, st_first, st_last, t, h, c_t, s_t, omega, q, v, Kq, Kv, qs,
-                         vs, Am, Bn, Wn, kindn, paramsn, dampn, Fr, Fi)
+                         vs, At, Bt, Wt, Pb, fb, Br, Wr, kindr, paramsr, dampr, Fr, Fi)
         nfev += st_last + 1 - st_first
         st_first = 1
         if n_fixed == 0:
