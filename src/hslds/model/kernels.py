@@ -110,6 +110,26 @@ def generalized_sums(q, qd, B, W, kind, params, damp):
 BLOCK_LANES = 4
 
 
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def _block_or_rest(kind, params, damp, i, a):
+    """Where :func:`polynomial_block` puts entry ``(i, a)``: 1 the block (an undamped
+    polynomial law of degree 1-3), 2 the rest, 0 neither (the zero law, undamped)."""
+    poly = kind[i, a] == KIND_POLYNOMIAL
+    if poly and params[i, a, 0] == 0.0 and damp[i, a] == 0.0:
+        return 0
+    if poly and params[i, a, 0] <= 3.0 and damp[i, a] == 0.0:
+        return 1
+    return 2
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
+def add_row8(g, M, k, x):
+    """``g + x M[k, :8]`` for a tuple ``g`` of eight sums: kept in registers, two vector
+    operations (the accumulation of the block's and the integrator's linear sums)."""
+    return (g[0] + M[k, 0] * x, g[1] + M[k, 1] * x, g[2] + M[k, 2] * x, g[3] + M[k, 3] * x,
+            g[4] + M[k, 4] * x, g[5] + M[k, 5] * x, g[6] + M[k, 6] * x, g[7] + M[k, 7] * x)
+
+
 @numba.njit(cache=True, error_model="numpy")
 def polynomial_block(B, W, kind, params, damp):
     """Split lowered entries into a polynomial block and the rest, for
@@ -129,12 +149,9 @@ def polynomial_block(B, W, kind, params, damp):
     m_rest = 0
     for i in range(n):
         for a in range(3):
-            if params[i, a, 0] == 0.0 and damp[i, a] == 0.0 and kind[i, a] == KIND_POLYNOMIAL:
-                continue
-            if kind[i, a] == KIND_POLYNOMIAL and params[i, a, 0] <= 3.0 and damp[i, a] == 0.0:
-                m_blk += 1
-            else:
-                m_rest += 1
+            where = _block_or_rest(kind, params, damp, i, a)
+            m_blk += where == 1
+            m_rest += where == 2
     K = (m_blk + BLOCK_LANES - 1) // BLOCK_LANES * BLOCK_LANES
     Bt = np.zeros((6, K))
     Wt = np.zeros((K, 8))
@@ -149,16 +166,15 @@ def polynomial_block(B, W, kind, params, damp):
     kr = 0
     for i in range(n):
         for a in range(3):
-            if params[i, a, 0] == 0.0 and damp[i, a] == 0.0 and kind[i, a] == KIND_POLYNOMIAL:
-                continue
-            if kind[i, a] == KIND_POLYNOMIAL and params[i, a, 0] <= 3.0 and damp[i, a] == 0.0:
+            where = _block_or_rest(kind, params, damp, i, a)
+            if where == 1:
                 for c in range(6):
                     Bt[c, kb] = B[i, a, c]
                     Wt[kb, c] = W[i, a, c]
                 for c in range(3):
                     P[c, kb] = params[i, a, 1 + c]
                 kb += 1
-            else:
+            elif where == 2:
                 s, b = kr // 3, kr % 3
                 for c in range(6):
                     Br[s, b, c] = B[i, a, c]
@@ -193,18 +209,10 @@ def polynomial_block_sums(q, Bt, Wt, P, f):
         u = ((Bt[0, k] * q0 + Bt[1, k] * q1) + (Bt[2, k] * q2 + Bt[3, k] * q3)
              + (Bt[4, k] * q4 + Bt[5, k] * q5))
         f[k] = cubic_force(P[0, k], P[1, k], P[2, k], u)
-    g0 = g1 = g2 = g3 = g4 = g5 = g6 = g7 = 0.0
+    g = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     for k in range(n):
-        x = f[k]
-        g0 += Wt[k, 0] * x
-        g1 += Wt[k, 1] * x
-        g2 += Wt[k, 2] * x
-        g3 += Wt[k, 3] * x
-        g4 += Wt[k, 4] * x
-        g5 += Wt[k, 5] * x
-        g6 += Wt[k, 6] * x
-        g7 += Wt[k, 7] * x
-    return g0, g1, g2, g3, g4, g5, g6, g7
+        g = add_row8(g, Wt, k, f[k])
+    return g
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")

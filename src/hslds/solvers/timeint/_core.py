@@ -1,9 +1,10 @@
 """Compiled steady-state integration loop (numba), one frequency point per call.
 
 Everything that runs per time step lives here: the explicit Runge-Kutta steps (adaptive
-Dormand-Prince 5(4) with its dense output, fixed-step classical RK4 with cubic Hermite
-dense output), the right-hand side (the model's compiled kernel
-:func:`hslds.model.kernels.generalized_sums` and the inverse mass matrix), the harmonic
+Dormand-Prince 5(4) and 8(5,3) and Tsitouras 5(4) with their dense outputs, fixed-step classical RK4 with cubic Hermite
+dense output), the right-hand side (the model's compiled kernels
+:func:`hslds.model.kernels.polynomial_block_sums` and
+:func:`hslds.model.kernels.generalized_sums`, and the inverse mass matrix), the harmonic
 excitation, the uniform-phase sampling of the transmitted and
 per-isolator forces, the RMS accumulation over whole periods, the stroboscopic map, the
 window-to-window convergence test and the period detection.
@@ -275,42 +276,21 @@ def _accel(c, sn, q, v, At, Bt, Wt, P, fb, Br, Wr, kindr, paramsr, dampr, Fr, Fi
     ``error_model="numpy"``: no call that may raise remains on the hot path, so numba
     keeps no reference counting of the array arguments.
     """
-    g0, g1, g2, g3, g4, g5, g6, g7 = kernels.polynomial_block_sums(q, Bt, Wt, P, fb)
+    g = kernels.polynomial_block_sums(q, Bt, Wt, P, fb)
     r0, r1, r2, r3, r4, r5 = kernels.generalized_sums(q, v, Br, Wr, kindr, paramsr, dampr)
-    g0 += r0
-    g1 += r1
-    g2 += r2
-    g3 += r3
-    g4 += r4
-    g5 += r5
+    g = (g[0] + r0, g[1] + r1, g[2] + r2, g[3] + r3, g[4] + r4, g[5] + r5, g[6], g[7])
     for j in range(6):
-        x = q[j]
-        g0 += At[j, 0] * x
-        g1 += At[j, 1] * x
-        g2 += At[j, 2] * x
-        g3 += At[j, 3] * x
-        g4 += At[j, 4] * x
-        g5 += At[j, 5] * x
-        g6 += At[j, 6] * x
-        g7 += At[j, 7] * x
+        g = kernels.add_row8(g, At, j, q[j])
     for j in range(6):
-        x = v[j]
-        g0 += At[6 + j, 0] * x
-        g1 += At[6 + j, 1] * x
-        g2 += At[6 + j, 2] * x
-        g3 += At[6 + j, 3] * x
-        g4 += At[6 + j, 4] * x
-        g5 += At[6 + j, 5] * x
-        g6 += At[6 + j, 6] * x
-        g7 += At[6 + j, 7] * x
+        g = kernels.add_row8(g, At, 6 + j, v[j])
     # no branch here: a branch in an inlined function that uses an array argument keeps
     # numba's reference counting of that array (two atomic operations per evaluation)
-    Kv[s, 0] = Fr[0] * c - Fi[0] * sn - g0
-    Kv[s, 1] = Fr[1] * c - Fi[1] * sn - g1
-    Kv[s, 2] = Fr[2] * c - Fi[2] * sn - g2
-    Kv[s, 3] = Fr[3] * c - Fi[3] * sn - g3
-    Kv[s, 4] = Fr[4] * c - Fi[4] * sn - g4
-    Kv[s, 5] = Fr[5] * c - Fi[5] * sn - g5
+    Kv[s, 0] = Fr[0] * c - Fi[0] * sn - g[0]
+    Kv[s, 1] = Fr[1] * c - Fi[1] * sn - g[1]
+    Kv[s, 2] = Fr[2] * c - Fi[2] * sn - g[2]
+    Kv[s, 3] = Fr[3] * c - Fi[3] * sn - g[3]
+    Kv[s, 4] = Fr[4] * c - Fi[4] * sn - g[4]
+    Kv[s, 5] = Fr[5] * c - Fi[5] * sn - g[5]
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -510,6 +490,13 @@ def _isolator_rms(wbuf, n, B, T, kind, params, damp, iso_rms, iso_peak):
 
 # ------------------------------------------------------------------ one step
 @numba.njit(cache=True, inline="always", error_model="numpy")
+def _add_row6(g, K, j, a):
+    """``g + a K[j, :6]`` for a tuple ``g`` of six sums (kept in registers, vectorised)."""
+    return (g[0] + a * K[j, 0], g[1] + a * K[j, 1], g[2] + a * K[j, 2], g[3] + a * K[j, 3],
+            g[4] + a * K[j, 4], g[5] + a * K[j, 5])
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def _stages(method, st_first, st_last, t, h, c_t, s_t, omega, q, v, Kq, Kv, qs, vs, At, Bt,
             Wt, P, fb, Br, Wr, kindr, paramsr, dampr, Fr, Fi):
     """Stages ``st_first .. st_last`` of one explicit Runge-Kutta step from ``(t, q, v)``.
@@ -552,34 +539,16 @@ def _stages(method, st_first, st_last, t, h, c_t, s_t, omega, q, v, Kq, Kv, qs, 
             tc = _TAB_C[k, st]
             # the stages outermost and the twelve sums in locals: they vectorise (with
             # the components outermost the sums ran 14 % slower per evaluation)
-            a0 = a1 = a2 = a3 = a4 = a5 = b0 = b1 = b2 = b3 = b4 = b5 = 0.0
+            aq = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+            av = aq
             for m in range(_TAB_NZ_N[k, st]):
                 j = _TAB_NZ_J[k, st, m]
                 a = _TAB_NZ_A[k, st, m]
-                a0 += a * Kq[j, 0]
-                a1 += a * Kq[j, 1]
-                a2 += a * Kq[j, 2]
-                a3 += a * Kq[j, 3]
-                a4 += a * Kq[j, 4]
-                a5 += a * Kq[j, 5]
-                b0 += a * Kv[j, 0]
-                b1 += a * Kv[j, 1]
-                b2 += a * Kv[j, 2]
-                b3 += a * Kv[j, 3]
-                b4 += a * Kv[j, 4]
-                b5 += a * Kv[j, 5]
-            qs[0] = q[0] + h * a0
-            qs[1] = q[1] + h * a1
-            qs[2] = q[2] + h * a2
-            qs[3] = q[3] + h * a3
-            qs[4] = q[4] + h * a4
-            qs[5] = q[5] + h * a5
-            vs[0] = v[0] + h * b0
-            vs[1] = v[1] + h * b1
-            vs[2] = v[2] + h * b2
-            vs[3] = v[3] + h * b3
-            vs[4] = v[4] + h * b4
-            vs[5] = v[5] + h * b5
+                aq = _add_row6(aq, Kq, j, a)
+                av = _add_row6(av, Kv, j, a)
+            for r in range(6):
+                qs[r] = q[r] + h * aq[r]
+                vs[r] = v[r] + h * av[r]
         elif st < 4:
             tc = 0.5 if st < 3 else 1.0
             for r in range(6):
