@@ -11,8 +11,9 @@ Solvers (swappable objects, see :class:`TimeIntegrator` for the contract):
 The compiled engine (:mod:`._core`) runs the integration loop, the right-hand side (the
 model kernels, inlined: :func:`hslds.model.kernels.polynomial_block_sums` for the
 polynomial axes of degree <= 3, vectorised, :func:`hslds.model.kernels.generalized_sums`
-for every other axis; the linear part and the inverse mass matrix), the excitation and the RMS / stroboscopic bookkeeping in one numba function per
-frequency point, in parallel over points (one ``numba.prange`` lane per thread).
+for every other axis; the linear part and the inverse mass matrix), the excitation and
+the RMS / stroboscopic bookkeeping in one numba function per frequency point, in
+parallel over points (one ``numba.prange`` lane per thread).
 
 :func:`steady_state` is the entry point (:func:`steady_state_many` for many systems at
 once); :func:`hslds.transmissibility` builds on it. :func:`flow` and :func:`flow_jacobian`

@@ -1,8 +1,8 @@
 """Compiled steady-state integration loop (numba), one frequency point per call.
 
 Everything that runs per time step lives here: the explicit Runge-Kutta steps (adaptive
-Dormand-Prince 5(4) and 8(5,3) and Tsitouras 5(4) with their dense outputs, fixed-step classical RK4 with cubic Hermite
-dense output), the right-hand side (the model's compiled kernels
+Dormand-Prince 5(4) and 8(5,3) and Tsitouras 5(4) with their dense outputs, fixed-step
+classical RK4 with cubic Hermite dense output), the right-hand side (the model's compiled kernels
 :func:`hslds.model.kernels.polynomial_block_sums` and
 :func:`hslds.model.kernels.generalized_sums`, and the inverse mass matrix), the harmonic
 excitation, the uniform-phase sampling of the transmitted and
@@ -270,7 +270,7 @@ def _accel(c, sn, q, v, At, Bt, Wt, P, fb, Br, Wr, kindr, paramsr, dampr, Fr, Fi
     kernel's entries, then the linear part ``A (q, v)`` (``At = A^T``, padded to eight
     columns: with the block's eight sums, two vector registers per column). For the
     paper's raft (no entry left over) this is :func:`_restoring`'s arithmetic, bit for
-    bit, at about two thirds of its cost. ``c, sn = cos(Omega t), sin(Omega t)`` come
+    bit, with the kernel at half the cost. ``c, sn = cos(Omega t), sin(Omega t)`` come
     from the caller, which evaluates them once per distinct stage time. Inlined into the
     step loop, like the model kernel it calls, and compiled with
     ``error_model="numpy"``: no call that may raise remains on the hot path, so numba
