@@ -10,7 +10,7 @@ $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e ".[test]"
-	# compile the numba solvers once (about 40 s on 2 cores), so that no run's timing or
+	# compile the numba solvers once (about 1.5 min on 2 cores), so that no run's timing or
 	# progress bar includes it; `hslds warmup` prints the time
 	$(BIN)/hslds warmup
 	touch $(STAMP)
