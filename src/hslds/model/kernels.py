@@ -51,6 +51,14 @@ def axis_deflection(B, i, a, x):
 
 
 @numba.njit(cache=True, inline="always", error_model="numpy")
+def _add_axis_row(g, W, i, a, f):
+    """``g + f W[i, a]`` for the tuple ``g`` of six sums (the accumulation of
+    :func:`generalized_sums`)."""
+    return (g[0] + W[i, a, 0] * f, g[1] + W[i, a, 1] * f, g[2] + W[i, a, 2] * f,
+            g[3] + W[i, a, 3] * f, g[4] + W[i, a, 4] * f, g[5] + W[i, a, 5] * f)
+
+
+@numba.njit(cache=True, inline="always", error_model="numpy")
 def generalized_sums(q, qd, B, W, kind, params, damp):
     """``sum_i W_i^T f_i`` as six scalars, ``f_i`` the isolator forces at the deflections
     ``B_i q`` (rates ``B_i qd``): the one loop behind the force kernels.
@@ -64,10 +72,11 @@ def generalized_sums(q, qd, B, W, kind, params, damp):
 
     Polynomial axes are evaluated in a first pass free of calls; other laws, if any, in a
     second pass through :func:`~hslds.model.laws.other_law_force_p`. Together this is
-    :func:`~hslds.model.laws.axis_force` for every axis. Sums are kept in locals, which the
-    compiler keeps in registers (it cannot for an output array that might alias).
+    :func:`~hslds.model.laws.axis_force` for every axis. Sums are kept in a tuple of
+    locals, which the compiler keeps in registers (it cannot for an output array that
+    might alias).
     """
-    g0 = g1 = g2 = g3 = g4 = g5 = 0.0
+    g = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     n = B.shape[0]
     other = False
     for i in range(n):
@@ -83,12 +92,7 @@ def generalized_sums(q, qd, B, W, kind, params, damp):
                 # undamped axes (e.g. the integrator's split RHS, where all damping is
                 # in its linear part) skip the deflection rate
                 f += c * axis_deflection(B, i, a, qd)
-            g0 += W[i, a, 0] * f
-            g1 += W[i, a, 1] * f
-            g2 += W[i, a, 2] * f
-            g3 += W[i, a, 3] * f
-            g4 += W[i, a, 4] * f
-            g5 += W[i, a, 5] * f
+            g = _add_axis_row(g, W, i, a, f)
     if other:
         for i in range(n):
             for a in range(3):
@@ -97,13 +101,8 @@ def generalized_sums(q, qd, B, W, kind, params, damp):
                 f, _ = other_law_force_p(kind[i, a], law_params_at(params, i, a),
                                          axis_deflection(B, i, a, q))
                 f += damp[i, a] * axis_deflection(B, i, a, qd)
-                g0 += W[i, a, 0] * f
-                g1 += W[i, a, 1] * f
-                g2 += W[i, a, 2] * f
-                g3 += W[i, a, 3] * f
-                g4 += W[i, a, 4] * f
-                g5 += W[i, a, 5] * f
-    return g0, g1, g2, g3, g4, g5
+                g = _add_axis_row(g, W, i, a, f)
+    return g
 
 
 #: lanes the polynomial block is padded to (AVX2: four doubles)
